@@ -1,0 +1,1 @@
+"""A loopback MAVLink vehicle that real clients (mavsdk, pymavlink, MAVProxy) accept unchanged."""
