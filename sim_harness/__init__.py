@@ -1,1 +1,19 @@
 """A loopback MAVLink vehicle that real clients (mavsdk, pymavlink, MAVProxy) accept unchanged."""
+
+from sim_harness.config import DEFAULT_HOME, DEFAULT_OUTS, Autopilot, Faults, VehicleConfig, VehicleType
+from sim_harness.runner import VehicleThread, run_in_thread
+from sim_harness.vehicle import Breach, Breaches, SimVehicle
+
+__all__ = [
+    "DEFAULT_HOME",
+    "DEFAULT_OUTS",
+    "Autopilot",
+    "Breach",
+    "Breaches",
+    "Faults",
+    "SimVehicle",
+    "VehicleConfig",
+    "VehicleThread",
+    "VehicleType",
+    "run_in_thread",
+]

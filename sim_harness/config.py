@@ -1,0 +1,92 @@
+"""The frozen configuration of a simulated vehicle and the faults it can inject."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import TYPE_CHECKING
+
+from missions.records import MissionResult
+
+if TYPE_CHECKING:
+    from missions import PlanDocument
+
+DEFAULT_HOME: tuple[float, float, float] = (47.397742, 8.545594, 488.0)
+"""PX4 SITL's default home (Zurich airfield): latitude deg, longitude deg, altitude m AMSL."""
+
+DEFAULT_OUTS: tuple[tuple[str, int], ...] = (("127.0.0.1", 14540), ("127.0.0.1", 14550))
+"""Where PX4 SITL sends its API link (14540) and its GCS link (14550)."""
+
+DEFAULT_MAX_ITEMS = 500
+"""Storage limit per list (mission, fence, rally), items."""
+
+
+class Autopilot(StrEnum):
+    """Protocol flavour of the simulated autopilot."""
+
+    PX4 = "px4"
+    ARDUPILOT = "ardupilot"
+
+
+class VehicleType(StrEnum):
+    """Kind of airframe the simulated vehicle reports and flies like."""
+
+    COPTER = "copter"
+    ROVER = "rover"
+    PLANE = "plane"
+
+
+def parse_choice(enum: type[StrEnum], value: str | StrEnum, what: str) -> StrEnum:
+    """A string or enum member -> the member; a typo names the valid choices."""
+    try:
+        return enum(str(value).lower())
+    except ValueError:
+        choices = ", ".join(member.value for member in enum)
+        raise ValueError(f"unknown {what} {value!r}; choose one of: {choices}") from None
+
+
+@dataclass(frozen=True, slots=True)
+class Faults:
+    """Misbehaviour to inject, for tests of a ground station's error paths.
+
+    - `reject_uploads`: answer the end of every upload with this MISSION_ACK result (nothing is stored).
+    - `tamper_readback`: downloads return a list whose one item differs from what was stored.
+    - `drop_link_after_items`: once, after receiving that many items of an upload, go silent (no
+      heartbeats, no answers, incoming ignored) for `silence_s` seconds, then come back.
+    """
+
+    reject_uploads: MissionResult | None = None
+    tamper_readback: bool = False
+    drop_link_after_items: int | None = None
+    silence_s: float = 6.0
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleConfig:
+    """Everything a `SimVehicle` needs; all endpoints default to loopback."""
+
+    home: tuple[float, float, float] = DEFAULT_HOME
+    outs: tuple[tuple[str, int], ...] = DEFAULT_OUTS
+    bind: tuple[str, int] = ("127.0.0.1", 0)
+    autopilot: Autopilot | str = Autopilot.PX4
+    vehicle_type: VehicleType | str = VehicleType.COPTER
+    plan: PlanDocument | None = None
+    speedup: float = 1.0
+    seed: int = 0
+    max_items: int = DEFAULT_MAX_ITEMS
+    ground_speed_m_s: float = 10.0
+    climb_rate_m_s: float = 3.0
+    faults: Faults = field(default_factory=Faults)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "autopilot", parse_choice(Autopilot, self.autopilot, "autopilot"))
+        object.__setattr__(self, "vehicle_type", parse_choice(VehicleType, self.vehicle_type, "vehicle type"))
+        lat, lon, _alt = self.home
+        if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+            raise ValueError(f"home {self.home!r} is not a valid latitude, longitude")
+        for name in ("speedup", "ground_speed_m_s", "climb_rate_m_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if self.max_items < 1:
+            raise ValueError(f"max_items must be >= 1, got {self.max_items!r}")
+        object.__setattr__(self, "outs", tuple((str(h), int(p)) for h, p in self.outs))

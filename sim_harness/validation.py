@@ -1,0 +1,127 @@
+"""What the simulated autopilot accepts: per-item checks and the fence structure check.
+
+Each check returns the MISSION_ACK result an autopilot would send (ACCEPTED when the item or list is fine).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from missions.records import FENCE_COMMANDS, Command, Frame, MissionItemRecord, MissionResult, MissionType
+
+GLOBAL_FRAMES = frozenset(
+    {
+        Frame.GLOBAL,
+        Frame.GLOBAL_RELATIVE_ALT,
+        Frame.GLOBAL_INT,
+        Frame.GLOBAL_RELATIVE_ALT_INT,
+        Frame.GLOBAL_TERRAIN_ALT,
+        Frame.GLOBAL_TERRAIN_ALT_INT,
+    }
+)
+FENCE_FRAMES = frozenset(
+    {Frame.GLOBAL, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT}
+)
+
+NAV_COMMANDS_MAX = 95
+"""MAV_CMD values up to this are NAV commands with a position (MAV_CMD_NAV_LAST)."""
+
+POLYGON_VERTEX_COMMANDS = frozenset(
+    {Command.NAV_FENCE_POLYGON_VERTEX_INCLUSION, Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION}
+)
+CIRCLE_COMMANDS = frozenset({Command.NAV_FENCE_CIRCLE_INCLUSION, Command.NAV_FENCE_CIRCLE_EXCLUSION})
+
+LAT_LIMIT_E7 = 90 * 10**7
+LON_LIMIT_E7 = 180 * 10**7
+
+
+def _position_result(item: MissionItemRecord) -> MissionResult:
+    if not -LAT_LIMIT_E7 <= item.x <= LAT_LIMIT_E7:
+        return MissionResult.INVALID_PARAM5_X
+    if not -LON_LIMIT_E7 <= item.y <= LON_LIMIT_E7:
+        return MissionResult.INVALID_PARAM6_Y
+    if not math.isfinite(item.z):
+        return MissionResult.INVALID_PARAM7
+    return MissionResult.ACCEPTED
+
+
+def _mission_item_result(item: MissionItemRecord) -> MissionResult:
+    if item.command in FENCE_COMMANDS or item.command == Command.NAV_RALLY_POINT:
+        return MissionResult.UNSUPPORTED
+    if item.command > NAV_COMMANDS_MAX:
+        # DO_ / CONDITION_ commands carry no position: any frame is accepted, as the autopilots do.
+        if item.command == Command.DO_CHANGE_SPEED and not item.param2 >= -2:
+            return MissionResult.INVALID_PARAM2
+        return MissionResult.ACCEPTED
+    if item.frame not in GLOBAL_FRAMES:
+        return MissionResult.UNSUPPORTED_FRAME
+    if item.command in (Command.NAV_WAYPOINT, Command.NAV_LOITER_TIME) and item.param1 < 0:
+        return MissionResult.INVALID_PARAM1
+    if item.command == Command.NAV_WAYPOINT and item.param2 < 0:
+        return MissionResult.INVALID_PARAM2
+    return _position_result(item)
+
+
+def item_result(item: MissionItemRecord, mission_type: MissionType) -> MissionResult:
+    """Check one received item on its own, like the autopilots do as each item arrives."""
+    if item.mission_type != mission_type:
+        return MissionResult.INVALID
+    if mission_type == MissionType.MISSION:
+        return _mission_item_result(item)
+    if mission_type == MissionType.RALLY:
+        if item.command != Command.NAV_RALLY_POINT:
+            return MissionResult.UNSUPPORTED
+        if item.frame not in FENCE_FRAMES:
+            return MissionResult.UNSUPPORTED_FRAME
+        return _position_result(item)
+    if item.command not in FENCE_COMMANDS:
+        return MissionResult.UNSUPPORTED
+    if item.frame not in FENCE_FRAMES:
+        return MissionResult.UNSUPPORTED_FRAME
+    return MissionResult.ACCEPTED
+
+
+def _vertex_count(item: MissionItemRecord) -> int | None:
+    """The polygon vertex count param1 as an integer, or None when it is not a whole number >= 3."""
+    if not math.isfinite(item.param1) or item.param1 != int(item.param1) or item.param1 < 3:
+        return None
+    return int(item.param1)
+
+
+def fence_result(items: Sequence[MissionItemRecord]) -> MissionResult:
+    """Check a complete fence list like the autopilots do: ERROR for any malformed polygon or circle.
+
+    Polygons need >= 3 vertices and the same vertex count (param1) on every one of their consecutive
+    vertex items; circles need a finite radius > 0; every item needs a valid latitude and longitude.
+    """
+    index = 0
+    while index < len(items):
+        item = items[index]
+        if _position_result(item) != MissionResult.ACCEPTED:
+            return MissionResult.ERROR
+        if item.command in CIRCLE_COMMANDS:
+            if not (math.isfinite(item.param1) and item.param1 > 0):
+                return MissionResult.ERROR
+            index += 1
+        elif item.command in POLYGON_VERTEX_COMMANDS:
+            count = _vertex_count(item)
+            polygon = items[index : index + count] if count else ()
+            if count is None or len(polygon) < count:
+                return MissionResult.ERROR
+            for vertex in polygon:
+                if vertex.command != item.command or vertex.param1 != item.param1:
+                    return MissionResult.ERROR
+                if _position_result(vertex) != MissionResult.ACCEPTED:
+                    return MissionResult.ERROR
+            index += count
+        else:
+            index += 1
+    return MissionResult.ACCEPTED
+
+
+def list_result(items: Sequence[MissionItemRecord], mission_type: MissionType) -> MissionResult:
+    """Check a complete list once every item has arrived."""
+    if mission_type == MissionType.FENCE:
+        return fence_result(items)
+    return MissionResult.ACCEPTED

@@ -1,0 +1,613 @@
+"""The asyncio vehicle: UDP on loopback, the MAVLink streams and commands, the transfer machine and flight.
+
+`async with SimVehicle(config) as vehicle:` binds a UDP socket (127.0.0.1, ephemeral port by default),
+sends its streams to every configured `out` and to everyone who has talked to it, and answers each request
+on the address it came from. It runs in the caller's loop; `run_in_thread` runs one in its own thread.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import inspect
+import math
+import random
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from missions.records import MissionItemRecord, MissionType
+from sim_harness.config import Autopilot, VehicleConfig, VehicleType
+from sim_harness.fence import FenceGeometry
+from sim_harness.flight import CurrentChanged, Disarmed, Flight, ItemReached, LandedState
+from sim_harness.mavlink_io import Codec, addressed_to, from_transfer, mavlink, peer_of, to_transfer
+from sim_harness.modes import Mode, ModeTable
+from sim_harness.transfer import (
+    ARDUPILOT_FLAVOUR,
+    PX4_FLAVOUR,
+    Denied,
+    ItemReceived,
+    MissionTransfer,
+    Output,
+    Peer,
+    PlanChanged,
+    UploadFailed,
+)
+
+Address = tuple[str, int]
+
+SYSTEM_ID = 1
+COMPONENT_ID = 1
+TICK_S = 0.02
+POSITION_PERIOD_S = 0.2
+STATUS_PERIOD_S = 1.0
+PEER_EXPIRY_S = 60.0
+
+CAPABILITIES = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+)
+MAV_TYPES = {
+    VehicleType.COPTER: mavlink.MAV_TYPE_QUADROTOR,
+    VehicleType.ROVER: mavlink.MAV_TYPE_GROUND_ROVER,
+    VehicleType.PLANE: mavlink.MAV_TYPE_FIXED_WING,
+}
+MAV_AUTOPILOTS = {
+    Autopilot.PX4: mavlink.MAV_AUTOPILOT_PX4,
+    Autopilot.ARDUPILOT: mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+}
+FIRMWARE_VERSIONS = {Autopilot.PX4: (1, 15, 0), Autopilot.ARDUPILOT: (4, 5, 0)}
+FORCE_MAGIC = 21196
+SENSORS = 0x2F  # gyro, accel, mag, absolute pressure, GPS
+
+ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
+DENIED = mavlink.MAV_RESULT_DENIED
+UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
+FAILED = mavlink.MAV_RESULT_FAILED
+
+
+@dataclass(frozen=True, slots=True)
+class Breach:
+    """One fence breach: when and where the track left an inclusion fence or entered an exclusion zone."""
+
+    t_s: float
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float
+    zone: str
+
+
+@dataclass(frozen=True, slots=True)
+class Breaches:
+    count: int
+    details: tuple[Breach, ...]
+
+
+class _Protocol(asyncio.DatagramProtocol):
+    def __init__(self, vehicle: SimVehicle) -> None:
+        self.vehicle = vehicle
+
+    def datagram_received(self, data: bytes, addr: tuple) -> None:
+        self.vehicle._on_datagram(data, (addr[0], addr[1]))
+
+    def error_received(self, exc: Exception) -> None:
+        # ICMP port unreachable for an `out` nobody listens on: expected, as for SITL.
+        self.vehicle._counters["send_errors"] += 1
+
+
+class SimVehicle:
+    """A simulated autopilot on UDP (see the module docstring)."""
+
+    def __init__(self, config: VehicleConfig | None = None) -> None:
+        self.config = config = config or VehicleConfig()
+        ardupilot = config.autopilot == Autopilot.ARDUPILOT
+        self._codec = Codec(SYSTEM_ID, COMPONENT_ID)
+        self._transfer = MissionTransfer(
+            max_items=config.max_items,
+            flavour=ARDUPILOT_FLAVOUR if ardupilot else PX4_FLAVOUR,
+            reject_uploads=config.faults.reject_uploads,
+            tamper_readback=config.faults.tamper_readback,
+            home=config.home,
+        )
+        self._flight = Flight(
+            home=config.home,
+            vehicle_type=config.vehicle_type,
+            ground_speed_m_s=config.ground_speed_m_s,
+            climb_rate_m_s=config.climb_rate_m_s,
+            home_at_seq0=ardupilot,
+        )
+        self._modes = ModeTable(config.autopilot, config.vehicle_type)
+        self._uid = random.Random(config.seed).getrandbits(64)
+        self._outs: list[Address] = list(config.outs)
+        self._routes: dict[Peer, set[Address]] = {}
+        self._heard: dict[Address, float] = {}
+        self._counters: Counter[str] = Counter()
+        self._plan_ids: Counter[int] = Counter()
+        self._fence = FenceGeometry((), self._flight.to_local, intersect=ardupilot)
+        self._breaches: list[Breach] = []
+        self._in_breach = False
+        self._checked_track = 1
+        self._silent_until = -math.inf
+        self._silence_used = False
+        self._transport: asyncio.DatagramTransport | None = None
+        self._task: asyncio.Task | None = None
+        self._t0 = time.monotonic()
+        if config.plan is not None:
+            self._preload(config.plan)
+
+    # ----- lifecycle ------------------------------------------------------------------------------------
+
+    async def __aenter__(self) -> SimVehicle:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc_info: object) -> None:
+        await self.stop()
+
+    async def start(self) -> None:
+        loop = asyncio.get_running_loop()
+        self._transport, _ = await loop.create_datagram_endpoint(
+            lambda: _Protocol(self), local_addr=self.config.bind
+        )
+        self._t0 = time.monotonic()
+        self._task = asyncio.create_task(self._run(), name="sim-harness-vehicle")
+
+    async def stop(self) -> None:
+        task, self._task = self._task, None
+        if task is not None:
+            task.cancel()
+            try:
+                await task
+            except asyncio.CancelledError:
+                if asyncio.current_task().cancelling():  # type: ignore[union-attr]
+                    raise
+        transport, self._transport = self._transport, None
+        if transport is not None:
+            transport.close()
+
+    async def _run(self) -> None:
+        next_position = next_status = self._now()
+        last = time.monotonic()
+        while True:
+            now = time.monotonic()
+            self._simulate((now - last) * self.config.speedup)
+            last = now
+            now_s = self._now()
+            self._emit(self._transfer.poll(now_s))
+            if now_s >= next_status:
+                next_status = now_s + STATUS_PERIOD_S
+                self._send_status()
+            if now_s >= next_position:
+                next_position = now_s + POSITION_PERIOD_S
+                self._send(self._global_position())
+            await asyncio.sleep(TICK_S)
+
+    # ----- observer API ---------------------------------------------------------------------------------
+
+    @property
+    def address(self) -> Address:
+        """The (host, port) the vehicle is bound on."""
+        if self._transport is None:
+            raise RuntimeError("the vehicle is not running")
+        host, port = self._transport.get_extra_info("sockname")[:2]
+        return host, port
+
+    def add_out(self, host: str, port: int) -> None:
+        """Also send the streams to host:port (like SITL's --out)."""
+        if (host, int(port)) not in self._outs:
+            self._outs.append((host, int(port)))
+
+    @property
+    def mission(self) -> tuple[MissionItemRecord, ...]:
+        return self._transfer.stored(MissionType.MISSION)
+
+    @property
+    def fence(self) -> tuple[MissionItemRecord, ...]:
+        return self._transfer.stored(MissionType.FENCE)
+
+    @property
+    def rally(self) -> tuple[MissionItemRecord, ...]:
+        return self._transfer.stored(MissionType.RALLY)
+
+    @property
+    def track(self) -> tuple[tuple[float, float, float, float], ...]:
+        """The flown track: (simulated time s, latitude deg, longitude deg, altitude m AMSL)."""
+        return tuple(self._flight.track)
+
+    @property
+    def breaches(self) -> Breaches:
+        details = tuple(self._breaches)
+        return Breaches(len(details), details)
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """What the link did: rx_/tx_<MESSAGE> counts, uploads_accepted / uploads_failed, denied, ..."""
+        return dict(self._counters)
+
+    @property
+    def plan_ids(self) -> dict[MissionType, int]:
+        """How many times each list was replaced (what MISSION_CURRENT's mission_id would track)."""
+        return {
+            kind: self._plan_ids[kind] for kind in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
+        }
+
+    @property
+    def armed(self) -> bool:
+        return self._flight.armed
+
+    @property
+    def mode(self) -> str:
+        return str(self._flight.mode)
+
+    @property
+    def position(self) -> tuple[float, float, float]:
+        """(latitude deg, longitude deg, altitude m AMSL)."""
+        return self._flight.position
+
+    @property
+    def mission_finished(self) -> bool:
+        return self._flight.mission_finished
+
+    async def wait_until(self, predicate: Callable[..., object], timeout_s: float) -> None:
+        """Wait until predicate() (or predicate(vehicle)) is true; TimeoutError after timeout_s."""
+        takes_vehicle = bool(inspect.signature(predicate).parameters)
+        async with asyncio.timeout(timeout_s):
+            while not (predicate(self) if takes_vehicle else predicate()):
+                await asyncio.sleep(TICK_S)
+
+    def set_mission(self, items) -> None:
+        """Store a mission as if a ground station had uploaded it."""
+        self._handle(self._transfer.replace(MissionType.MISSION, tuple(items)))
+
+    def set_fence(self, items) -> None:
+        """Store a fence as if a ground station had uploaded it."""
+        self._handle(self._transfer.replace(MissionType.FENCE, tuple(items)))
+
+    def set_rally(self, items) -> None:
+        """Store rally points as if a ground station had uploaded them."""
+        self._handle(self._transfer.replace(MissionType.RALLY, tuple(items)))
+
+    def _preload(self, plan) -> None:
+        from missions import fence_to_items, mission_to_items, rally_to_items
+
+        if plan.mission is not None:
+            self.set_mission(mission_to_items(plan.mission, autopilot=str(self.config.autopilot)))
+        self.set_fence(fence_to_items(plan.fence))
+        self.set_rally(rally_to_items(plan.rally))
+
+    # ----- link -----------------------------------------------------------------------------------------
+
+    def _now(self) -> float:
+        return time.monotonic() - self._t0
+
+    @property
+    def silent(self) -> bool:
+        return self._now() < self._silent_until
+
+    def _destinations(self) -> list[Address]:
+        now_s = self._now()
+        heard = [a for a, t in self._heard.items() if now_s - t < PEER_EXPIRY_S]
+        return list(dict.fromkeys([*self._outs, *heard]))
+
+    def _send(self, message: mavlink.MAVLink_message, to: Peer | None = None) -> None:
+        """Send to the addresses `to` was heard on (addressed replies), or to every destination."""
+        if self._transport is None or self.silent:
+            return
+        addresses = sorted(self._routes.get(to, ())) if to is not None else []
+        data = self._codec.encode(message)
+        self._counters[f"tx_{message.get_type()}"] += 1
+        for address in addresses or self._destinations():
+            self._transport.sendto(data, address)
+
+    def _on_datagram(self, data: bytes, address: Address) -> None:
+        if self.silent:
+            self._counters["rx_ignored_silent"] += 1
+            return
+        self._counters["rx_datagrams"] += 1
+        for message in self._codec.decode(address, data):
+            peer = peer_of(message)
+            self._routes.setdefault(peer, set()).add(address)
+            self._heard[address] = self._now()
+            self._counters[f"rx_{message.get_type()}"] += 1
+            if addressed_to(message, SYSTEM_ID, COMPONENT_ID):
+                self._dispatch(message, peer)
+
+    def _dispatch(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
+        transfer_message = to_transfer(message)
+        if transfer_message is not None:
+            self._emit(self._transfer.receive(transfer_message, self._now(), peer=peer))
+            return
+        kind = message.get_type()
+        if kind in ("COMMAND_LONG", "COMMAND_INT"):
+            self._on_command(message, peer)
+        elif kind == "PING" and message.target_system == 0:
+            self._send(mavlink.MAVLink_ping_message(message.time_usec, message.seq, *peer), to=peer)
+        elif kind == "TIMESYNC" and message.tc1 == 0:
+            self._send(mavlink.MAVLink_timesync_message(time.monotonic_ns(), message.ts1), to=peer)
+        elif kind == "SET_MODE":
+            mode = self._modes.from_custom_mode(message.custom_mode)
+            if mode is not None:
+                self._set_mode(mode)
+        elif kind == "MISSION_SET_CURRENT" and self._flight.set_current(message.seq):
+            self._send(self._mission_current())
+
+    def _emit(self, output: Output) -> None:
+        """Act on the transfer machine's events first (a fault may silence the link), then send."""
+        self._handle(output)
+        for send in output.sends:
+            self._send(from_transfer(send.message, send.peer), to=send.peer)
+
+    def _handle(self, output: Output) -> None:
+        for event in output.events:
+            match event:
+                case PlanChanged():
+                    self._plan_changed(event)
+                case ItemReceived():
+                    self._counters["items_received"] += 1
+                    if event.received == 1:
+                        self._counters["uploads_started"] += 1
+                    self._maybe_drop_link(event.received)
+                case UploadFailed():
+                    self._counters["uploads_failed"] += 1
+                    self._counters[f"upload_result_{event.result.name}"] += 1
+                case Denied():
+                    self._counters["denied"] += 1
+
+    def _plan_changed(self, event: PlanChanged) -> None:
+        self._counters["uploads_accepted"] += 1
+        self._plan_ids[event.mission_type] += 1
+        if event.mission_type == MissionType.MISSION:
+            self._flight.set_mission(event.items)
+            self._send(self._mission_current())
+        elif event.mission_type == MissionType.FENCE:
+            intersect = self.config.autopilot == Autopilot.ARDUPILOT
+            self._fence = FenceGeometry(event.items, self._flight.to_local, intersect=intersect)
+            self._in_breach = False
+
+    def _maybe_drop_link(self, received: int) -> None:
+        threshold = self.config.faults.drop_link_after_items
+        if threshold is not None and received >= threshold and not self._silence_used:
+            self._silence_used = True
+            self._silent_until = self._now() + self.config.faults.silence_s
+            self._counters["link_drops"] += 1
+
+    def _statustext(self, text: str, severity: int = mavlink.MAV_SEVERITY_WARNING) -> None:
+        self._send(mavlink.MAVLink_statustext_message(severity, text.encode()[:50], 0, 0))
+
+    # ----- commands -------------------------------------------------------------------------------------
+
+    def _on_command(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
+        self._counters["commands"] += 1
+        if message.get_type() == "COMMAND_INT":
+            params = (message.param1, message.param2, message.param3, message.param4,
+                      float(message.x), float(message.y), message.z)  # fmt: skip
+        else:
+            params = (message.param1, message.param2, message.param3, message.param4,
+                      message.param5, message.param6, message.param7)  # fmt: skip
+        result, reason, follow_up = self._command(message.command, params)
+        self._send(mavlink.MAVLink_command_ack_message(message.command, result, 0, 0, *peer), to=peer)
+        if reason:
+            self._statustext(reason)
+        for reply in follow_up:
+            self._send(reply, to=peer)
+
+    def _command(self, command: int, p: tuple[float, ...]) -> tuple[int, str, list]:
+        """Run one COMMAND_LONG/INT: (MAV_RESULT, reason for a refusal, messages to send after the ACK)."""
+        c = mavlink
+        if command == c.MAV_CMD_REQUEST_MESSAGE:
+            reply = self._requested(int(p[0]))
+            return (ACCEPTED, "", [reply]) if reply is not None else (UNSUPPORTED, "", [])
+        if command == c.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+            return ACCEPTED, "", [self._autopilot_version()]
+        if command == c.MAV_CMD_SET_MESSAGE_INTERVAL:
+            return ACCEPTED, "", []
+        if command == c.MAV_CMD_COMPONENT_ARM_DISARM:
+            return self._arm_disarm(arm=p[0] >= 0.5, force=int(p[1]) == FORCE_MAGIC)
+        if command == c.MAV_CMD_NAV_TAKEOFF:
+            return self._takeoff(p[6])
+        if command == c.MAV_CMD_MISSION_START:
+            return self._mission_start(p[0])
+        if command == c.MAV_CMD_DO_SET_MODE:
+            mode = self._modes.from_do_set_mode(p[1], p[2])
+            if mode is None:
+                return UNSUPPORTED, "unknown flight mode", []
+            return self._set_mode(mode)
+        if command == c.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return self._set_mode(Mode.RTL)
+        if command == c.MAV_CMD_NAV_LAND:
+            return self._set_mode(Mode.LAND)
+        if command == c.MAV_CMD_DO_SET_MISSION_CURRENT:
+            if not self._flight.set_current(int(p[0])):
+                return DENIED, "no such mission item", []
+            return ACCEPTED, "", [self._mission_current()]
+        if command == c.MAV_CMD_DO_CHANGE_SPEED:
+            if not p[1] > 0:
+                return DENIED, "speed must be > 0", []
+            self._flight.ground_speed_m_s = p[1]
+            return ACCEPTED, "", []
+        if command == c.MAV_CMD_DO_PAUSE_CONTINUE:
+            return self._set_mode(Mode.MISSION if p[0] >= 0.5 else Mode.HOLD)
+        return UNSUPPORTED, "", []
+
+    def _requested(self, message_id: int) -> mavlink.MAVLink_message | None:
+        builders = {
+            mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version,
+            mavlink.MAVLINK_MSG_ID_HOME_POSITION: self._home_position,
+            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._global_position,
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._heartbeat,
+            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._sys_status,
+            mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self._extended_sys_state,
+            mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
+            mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: self._gps_raw,
+            mavlink.MAVLINK_MSG_ID_FENCE_STATUS: self._fence_status,
+        }
+        builder = builders.get(message_id)
+        return builder() if builder is not None else None
+
+    def _arm_disarm(self, *, arm: bool, force: bool) -> tuple[int, str, list]:
+        flight = self._flight
+        if arm:
+            if flight.armed:
+                return ACCEPTED, "", []
+            zone = self._fence.violation(flight.east_m, flight.north_m)
+            if zone is not None and not force:
+                return DENIED, f"PreArm: vehicle breaches fence ({zone})", []
+            flight.arm()
+            return ACCEPTED, "", [self._heartbeat()]
+        if flight.armed and flight.landed_state != LandedState.ON_GROUND and not force:
+            return DENIED, "Disarm refused: vehicle is in the air", []
+        flight.disarm()
+        return ACCEPTED, "", [self._heartbeat()]
+
+    def _takeoff(self, altitude: float) -> tuple[int, str, list]:
+        flight = self._flight
+        if not flight.armed:
+            return DENIED, "Takeoff refused: vehicle not armed", []
+        if self.config.autopilot == Autopilot.ARDUPILOT:
+            if flight.mode != Mode.GUIDED:
+                return FAILED, "Takeoff refused: switch to GUIDED first", []
+            flight.takeoff(altitude, mode=Mode.GUIDED)  # ArduPilot: param7 is relative altitude
+        else:
+            relative = altitude - self.config.home[2] if math.isfinite(altitude) else None
+            flight.takeoff(relative)  # PX4: param7 is AMSL, NaN = default
+        return ACCEPTED, "", [self._heartbeat()]
+
+    def _mission_start(self, first: float) -> tuple[int, str, list]:
+        if not self.mission:
+            return DENIED, "Mission start refused: no mission", []
+        if math.isfinite(first) and int(first) > 0:
+            self._flight.set_current(int(first))
+        return self._set_mode(Mode.MISSION)
+
+    def _set_mode(self, mode: Mode) -> tuple[int, str, list]:
+        if mode == Mode.MISSION and not self.mission:
+            return DENIED, "Mode change refused: no mission", []
+        self._flight.set_mode(mode)
+        self._send(self._heartbeat())
+        return ACCEPTED, "", []
+
+    # ----- simulation -----------------------------------------------------------------------------------
+
+    def _simulate(self, dt_s: float) -> None:
+        for event in self._flight.advance(dt_s):
+            match event:
+                case ItemReached():
+                    self._send(mavlink.MAVLink_mission_item_reached_message(event.seq))
+                case CurrentChanged():
+                    self._send(self._mission_current())
+                case Disarmed():
+                    self._send(self._heartbeat())
+        self._check_fence()
+
+    def _check_fence(self) -> None:
+        track = self._flight.track
+        if self._fence.empty:
+            self._checked_track = len(track)
+            return
+        for index in range(max(self._checked_track, 1), len(track)):
+            start = self._flight.to_local(*track[index - 1][1:3])
+            end = self._flight.to_local(*track[index][1:3])
+            zone = self._fence.segment_violation(start, end)
+            if zone is not None and not self._in_breach:
+                self._breaches.append(Breach(*track[index], zone=zone))
+                self._send(self._fence_status())
+            self._in_breach = self._fence.violation(*end) is not None
+        self._checked_track = len(track)
+
+    # ----- messages -------------------------------------------------------------------------------------
+
+    def _time_boot_ms(self) -> int:
+        return int(self._now() * 1000) & 0xFFFFFFFF
+
+    def _heartbeat(self) -> mavlink.MAVLink_message:
+        flight = self._flight
+        status = mavlink.MAV_STATE_ACTIVE if flight.armed else mavlink.MAV_STATE_STANDBY
+        return mavlink.MAVLink_heartbeat_message(
+            MAV_TYPES[self.config.vehicle_type], MAV_AUTOPILOTS[self.config.autopilot],
+            self._modes.base_mode(flight.mode, armed=flight.armed), self._modes.custom_mode(flight.mode),
+            status, 3,
+        )  # fmt: skip
+
+    def _autopilot_version(self) -> mavlink.MAVLink_message:
+        major, minor, patch = FIRMWARE_VERSIONS[self.config.autopilot]
+        version = (major << 24) | (minor << 16) | (patch << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, self._uid, [0] * 18
+        )
+
+    def _home_position(self) -> mavlink.MAVLink_message:
+        lat, lon, alt = self.config.home
+        return mavlink.MAVLink_home_position_message(
+            round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
+            0.0, 0.0, 0.0, int(self._now() * 1e6),
+        )  # fmt: skip
+
+    def _global_position(self) -> mavlink.MAVLink_message:
+        flight = self._flight
+        lat, lon, alt = flight.position
+        ve, vn, vu = flight.velocity_m_s
+        heading = (
+            (round(math.degrees(math.atan2(ve, vn)) * 100) % 36000) if math.hypot(ve, vn) > 0.1 else 65535
+        )
+        return mavlink.MAVLink_global_position_int_message(
+            self._time_boot_ms(), round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
+            round(flight.up_m * 1000), _cm_s(vn), _cm_s(ve), _cm_s(-vu), heading,
+        )  # fmt: skip
+
+    def _gps_raw(self) -> mavlink.MAVLink_message:
+        lat, lon, alt = self._flight.position
+        return mavlink.MAVLink_gps_raw_int_message(
+            int(self._now() * 1e6), mavlink.GPS_FIX_TYPE_3D_FIX, round(lat * 1e7), round(lon * 1e7),
+            round(alt * 1000), 80, 120, 0, 65535, 12,
+        )  # fmt: skip
+
+    def _sys_status(self) -> mavlink.MAVLink_message:
+        return mavlink.MAVLink_sys_status_message(
+            SENSORS, SENSORS, SENSORS, 150, 12600, -1, 90, 0, 0, 0, 0, 0, 0
+        )
+
+    def _extended_sys_state(self) -> mavlink.MAVLink_message:
+        return mavlink.MAVLink_extended_sys_state_message(
+            mavlink.MAV_VTOL_STATE_UNDEFINED, self._flight.landed_state
+        )
+
+    def _mission_current(self) -> mavlink.MAVLink_message:
+        flight = self._flight
+        total = len(self.mission)
+        if not total:
+            state = mavlink.MISSION_STATE_NO_MISSION
+        elif flight.mission_finished:
+            state = mavlink.MISSION_STATE_COMPLETE
+        elif flight.mode == Mode.MISSION and flight.armed:
+            state = mavlink.MISSION_STATE_ACTIVE
+        else:
+            state = mavlink.MISSION_STATE_NOT_STARTED
+        in_mission = 1 if flight.mode == Mode.MISSION else 2
+        return mavlink.MAVLink_mission_current_message(
+            flight.current_seq if total else 0, total, state, in_mission
+        )
+
+    def _fence_status(self) -> mavlink.MAVLink_message:
+        last = self._breaches[-1] if self._breaches else None
+        return mavlink.MAVLink_fence_status_message(
+            1 if self._in_breach else 0, len(self._breaches) & 0xFFFF,
+            mavlink.FENCE_BREACH_BOUNDARY if last else mavlink.FENCE_BREACH_NONE,
+            int(last.t_s * 1000) & 0xFFFFFFFF if last else 0, mavlink.FENCE_MITIGATE_NONE,
+        )  # fmt: skip
+
+    def _send_status(self) -> None:
+        self._send(self._heartbeat())
+        self._send(self._sys_status())
+        self._send(self._extended_sys_state())
+        self._send(self._gps_raw())
+        self._send(self._home_position())
+        self._send(self._mission_current())
+        if not self._fence.empty:
+            self._send(self._fence_status())
+
+
+def _cm_s(value_m_s: float) -> int:
+    return max(-32768, min(32767, round(value_m_s * 100)))

@@ -1,0 +1,221 @@
+"""The sans-I/O mission-transfer machine on its own: messages in, messages and events out, time from now_s."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+from missions.records import MissionResult, MissionType
+from sim_harness.transfer import (
+    ARDUPILOT_FLAVOUR,
+    Denied,
+    ItemReceived,
+    MissionAck,
+    MissionClearAll,
+    MissionCount,
+    MissionItem,
+    MissionRequest,
+    MissionRequestList,
+    MissionTransfer,
+    PlanChanged,
+    UploadFailed,
+)
+from tests.sim_harness.scenes import fence_items, rally_items, square_mission
+
+GCS = (255, 190)
+OTHER = (254, 191)
+
+
+def messages(output):
+    return [send.message for send in output.sends]
+
+
+def upload(machine, items, *, now_s=0.0, peer=GCS, mission_type=MissionType.MISSION):
+    """Drive a complete upload; returns the output of the step that ended it."""
+    out = machine.receive(MissionCount(len(items), mission_type), now_s, peer=peer)
+    for item in items:
+        if not machine.busy:
+            break
+        out = machine.receive(MissionItem(item), now_s, peer=peer)
+    return out
+
+
+def test_upload_requests_each_item_and_acks_accepted():
+    machine = MissionTransfer(max_items=10)
+    items = square_mission()
+    out = machine.receive(MissionCount(len(items)), 0.0, peer=GCS)
+    assert messages(out) == [MissionRequest(0)]
+    for item in items[:-1]:
+        out = machine.receive(MissionItem(item), 0.0, peer=GCS)
+        assert messages(out) == [MissionRequest(item.seq + 1)]
+        assert out.events == [ItemReceived(MissionType.MISSION, item.seq, item.seq + 1)]
+    out = machine.receive(MissionItem(items[-1]), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.ACCEPTED)]
+    assert PlanChanged(MissionType.MISSION, tuple(items)) in out.events
+    assert all(send.peer == GCS for send in out.sends)
+    assert machine.stored(MissionType.MISSION) == tuple(items)
+
+
+@pytest.mark.parametrize(
+    ("kind", "items"),
+    [(MissionType.FENCE, fence_items()), (MissionType.RALLY, rally_items())],
+)
+def test_fence_and_rally_are_separate_lists(kind, items):
+    machine = MissionTransfer(max_items=20)
+    upload(machine, square_mission())
+    out = upload(machine, items, mission_type=kind)
+    assert messages(out) == [MissionAck(MissionResult.ACCEPTED, kind)]
+    assert machine.stored(kind) == tuple(items)
+    assert machine.stored(MissionType.MISSION) == tuple(square_mission())
+
+
+def test_missing_item_is_re_requested_every_250_ms_then_the_upload_gives_up_after_5_s():
+    machine = MissionTransfer(max_items=10)
+    upload(machine, square_mission())
+    machine.receive(MissionCount(3), 10.0, peer=GCS)
+    assert messages(machine.poll(10.2)) == []
+    assert messages(machine.poll(10.25)) == [MissionRequest(0)]
+    assert messages(machine.poll(10.3)) == []
+    assert messages(machine.poll(10.5)) == [MissionRequest(0)]
+    assert machine.next_deadline_s() == pytest.approx(10.75)
+    out = machine.poll(15.0)
+    assert messages(out) == [MissionAck(MissionResult.OPERATION_CANCELLED)]
+    assert out.events == [UploadFailed(MissionType.MISSION, MissionResult.OPERATION_CANCELLED, GCS)]
+    assert machine.stored(MissionType.MISSION) == tuple(square_mission()), (
+        "abandoned upload kept the old plan"
+    )
+    assert not machine.busy
+
+
+def test_each_received_item_restarts_the_give_up_timer():
+    machine = MissionTransfer(max_items=10)
+    items = square_mission()
+    machine.receive(MissionCount(len(items)), 0.0, peer=GCS)
+    machine.receive(MissionItem(items[0]), 4.0, peer=GCS)
+    assert messages(machine.poll(8.9)) == [MissionRequest(1)]
+    assert messages(machine.poll(9.0))[-1] == MissionAck(MissionResult.OPERATION_CANCELLED)
+
+
+def test_second_uploader_is_denied_while_a_transfer_runs():
+    machine = MissionTransfer(max_items=10)
+    machine.receive(MissionCount(3), 0.0, peer=GCS)
+    out = machine.receive(MissionCount(2), 0.1, peer=OTHER)
+    assert out.sends[0].peer == OTHER
+    assert messages(out) == [MissionAck(MissionResult.DENIED)]
+    assert out.events == [Denied(OTHER, MissionType.MISSION)]
+    assert messages(machine.receive(MissionClearAll(), 0.1, peer=OTHER)) == [MissionAck(MissionResult.DENIED)]
+    # The first upload carries on.
+    assert messages(machine.receive(MissionItem(square_mission()[0]), 0.2, peer=GCS)) == [MissionRequest(1)]
+
+
+def test_no_space_above_max_items():
+    machine = MissionTransfer(max_items=5)
+    out = machine.receive(MissionCount(6), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.NO_SPACE)]
+    assert not machine.busy
+
+
+def test_count_zero_clears_that_list_only():
+    machine = MissionTransfer(max_items=10)
+    upload(machine, square_mission())
+    upload(machine, fence_items(), mission_type=MissionType.FENCE)
+    out = machine.receive(MissionCount(0, MissionType.FENCE), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.ACCEPTED, MissionType.FENCE)]
+    assert machine.stored(MissionType.FENCE) == ()
+    assert machine.stored(MissionType.MISSION) != ()
+
+
+def test_clear_all_types():
+    machine = MissionTransfer(max_items=10)
+    upload(machine, square_mission())
+    upload(machine, rally_items(), mission_type=MissionType.RALLY)
+    machine.receive(MissionClearAll(MissionType.ALL), 0.0, peer=GCS)
+    assert all(
+        machine.stored(kind) == () for kind in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
+    )
+
+
+def test_px4_drops_an_out_of_order_item_and_re_requests():
+    machine = MissionTransfer(max_items=10)
+    items = square_mission()
+    machine.receive(MissionCount(len(items)), 0.0, peer=GCS)
+    assert messages(machine.receive(MissionItem(items[2]), 0.0, peer=GCS)) == [MissionRequest(0)]
+    assert messages(machine.receive(MissionItem(items[0]), 0.0, peer=GCS)) == [MissionRequest(1)]
+    assert messages(machine.receive(MissionItem(items[0]), 0.0, peer=GCS)) == [], "duplicates are ignored"
+
+
+def test_ardupilot_nacks_an_out_of_order_item_and_keeps_going():
+    machine = MissionTransfer(max_items=10, flavour=ARDUPILOT_FLAVOUR)
+    items = square_mission()
+    assert messages(machine.receive(MissionCount(len(items)), 0.0, peer=GCS)) == [MissionRequest(0, 0, False)]
+    out = machine.receive(MissionItem(items[1]), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.INVALID_SEQUENCE)]
+    assert machine.busy
+    assert messages(machine.receive(MissionItem(items[0]), 0.0, peer=GCS)) == [MissionRequest(1, 0, False)]
+    assert messages(machine.poll(0.9)) == []
+    assert messages(machine.poll(1.0)) == [MissionRequest(1, 0, False)], "ArduPilot re-requests every second"
+
+
+def test_invalid_item_aborts_and_keeps_the_previous_plan():
+    machine = MissionTransfer(max_items=10)
+    upload(machine, square_mission())
+    bad = square_mission(side_m=80)
+    bad[2] = replace(bad[2], x=95 * 10**7)
+    out = upload(machine, bad)
+    assert messages(out) == [MissionAck(MissionResult.INVALID_PARAM5_X)]
+    assert machine.stored(MissionType.MISSION) == tuple(square_mission())
+    assert not machine.busy
+
+
+def test_malformed_fence_is_refused_with_error_at_the_end():
+    machine = MissionTransfer(max_items=20)
+    upload(machine, fence_items(), mission_type=MissionType.FENCE)
+    bad = fence_items()[:3]  # a 4-vertex polygon cut short
+    out = upload(machine, bad, mission_type=MissionType.FENCE)
+    assert messages(out) == [MissionAck(MissionResult.ERROR, MissionType.FENCE)]
+    assert machine.stored(MissionType.FENCE) == tuple(fence_items())
+
+
+def test_resent_count_before_any_item_repeats_the_request():
+    machine = MissionTransfer(max_items=10)
+    machine.receive(MissionCount(3), 0.0, peer=GCS)
+    assert messages(machine.receive(MissionCount(3), 0.5, peer=GCS)) == [MissionRequest(0)]
+
+
+def test_reject_uploads_fault_answers_the_end_with_the_given_result():
+    machine = MissionTransfer(max_items=10, reject_uploads=MissionResult.DENIED)
+    out = upload(machine, square_mission())
+    assert messages(out) == [MissionAck(MissionResult.DENIED)]
+    assert machine.stored(MissionType.MISSION) == ()
+
+
+def test_download_serves_a_snapshot_and_ardupilot_reports_home_at_seq0():
+    machine = MissionTransfer(max_items=10, flavour=ARDUPILOT_FLAVOUR, home=(47.0, 8.0, 500.0))
+    items = square_mission(home_item=True)
+    upload(machine, items)
+    assert messages(machine.receive(MissionRequestList(), 0.0, peer=GCS)) == [MissionCount(len(items))]
+    home = messages(machine.receive(MissionRequest(0), 0.0, peer=GCS))[0].item
+    assert (home.x, home.y, home.z) == (470000000, 80000000, 500.0)
+    upload(machine, square_mission(home_item=True, side_m=10), peer=OTHER)
+    second = messages(machine.receive(MissionRequest(2), 0.0, peer=GCS))[0]
+    assert second == MissionItem(items[2]), "the downloader keeps the list it was given a count for"
+    legacy = messages(machine.receive(MissionRequest(1, int_message=False), 0.0, peer=OTHER))[0]
+    assert legacy.int_message is False
+    out = machine.receive(MissionRequest(99), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.INVALID_SEQUENCE)]
+
+
+def test_tamper_readback_changes_exactly_one_item():
+    machine = MissionTransfer(max_items=10, tamper_readback=True)
+    items = square_mission()
+    upload(machine, items)
+    readback = machine.readback(MissionType.MISSION)
+    assert sum(a != b for a, b in zip(readback, items, strict=True)) == 1
+    assert machine.stored(MissionType.MISSION) == tuple(items)
+
+
+def test_unsupported_mission_type():
+    machine = MissionTransfer(max_items=10)
+    out = machine.receive(MissionCount(2, 7), 0.0, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.UNSUPPORTED, 7)]

@@ -1,0 +1,89 @@
+"""Item and fence checks give the MISSION_ACK result the autopilots give."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+
+from missions.records import Command, Frame, MissionResult, MissionType
+from sim_harness.validation import fence_result, item_result
+from tests.sim_harness.scenes import fence_items, item, square_mission
+
+WAYPOINT = square_mission()[1]
+
+
+@pytest.mark.parametrize(
+    ("change", "result"),
+    [
+        ({}, MissionResult.ACCEPTED),
+        ({"frame": 8}, MissionResult.UNSUPPORTED_FRAME),  # MAV_FRAME_BODY_NED
+        ({"frame": Frame.MISSION}, MissionResult.UNSUPPORTED_FRAME),
+        ({"param1": -1.0}, MissionResult.INVALID_PARAM1),
+        ({"param2": -5.0}, MissionResult.INVALID_PARAM2),
+        ({"x": 91 * 10**7}, MissionResult.INVALID_PARAM5_X),
+        ({"y": -181 * 10**7}, MissionResult.INVALID_PARAM6_Y),
+        ({"z": math.nan}, MissionResult.INVALID_PARAM7),
+        ({"command": Command.NAV_FENCE_CIRCLE_INCLUSION}, MissionResult.UNSUPPORTED),
+        ({"mission_type": MissionType.FENCE}, MissionResult.INVALID),
+        ({"command": Command.DO_CHANGE_SPEED, "frame": Frame.MISSION, "param2": 5.0}, MissionResult.ACCEPTED),
+    ],
+)
+def test_mission_item_checks(change, result):
+    assert item_result(replace(WAYPOINT, **change), MissionType.MISSION) == result
+
+
+def test_fence_item_checks():
+    vertex = fence_items()[0]
+    assert item_result(vertex, MissionType.FENCE) == MissionResult.ACCEPTED
+    assert item_result(replace(vertex, frame=8), MissionType.FENCE) == MissionResult.UNSUPPORTED_FRAME
+    assert (
+        item_result(replace(vertex, command=Command.NAV_WAYPOINT), MissionType.FENCE)
+        == MissionResult.UNSUPPORTED
+    )
+
+
+def _fence(*shapes):
+    out = []
+    for shape in shapes:
+        out.extend(replace(it, seq=len(out) + i) for i, it in enumerate(shape))
+    return out
+
+
+def _polygon(n, *, count=None, command=Command.NAV_FENCE_POLYGON_VERTEX_INCLUSION):
+    return [
+        item(0, command, 50 * math.cos(2 * math.pi * k / n), 50 * math.sin(2 * math.pi * k / n),
+             frame=Frame.GLOBAL, mission_type=MissionType.FENCE, param1=float(n if count is None else count))
+        for k in range(n)
+    ]  # fmt: skip
+
+
+def _circle(radius):
+    fence = MissionType.FENCE
+    circle = Command.NAV_FENCE_CIRCLE_EXCLUSION
+    return [item(0, circle, 10, 10, frame=Frame.GLOBAL, mission_type=fence, param1=radius)]
+
+
+@pytest.mark.parametrize(
+    ("fence", "result"),
+    [
+        (fence_items(), MissionResult.ACCEPTED),
+        ([], MissionResult.ACCEPTED),
+        (_fence(_polygon(3), _circle(5.0)), MissionResult.ACCEPTED),
+        (_fence(_polygon(2)), MissionResult.ERROR),  # fewer than 3 vertices
+        (_fence(_polygon(4)[:3]), MissionResult.ERROR),  # polygon cut short
+        (_fence(_polygon(4, count=4)[:2] + _polygon(4, count=5)[2:]), MissionResult.ERROR),  # counts disagree
+        (_fence(_polygon(3, count=3.5)), MissionResult.ERROR),
+        (_fence(_circle(0.0)), MissionResult.ERROR),
+        (_fence(_circle(-3.0)), MissionResult.ERROR),
+        (_fence(_circle(math.nan)), MissionResult.ERROR),
+        (_fence([replace(_polygon(3)[0], x=95 * 10**7), *_polygon(3)[1:]]), MissionResult.ERROR),
+        (
+            _fence(_polygon(3), _polygon(4, command=Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION)),
+            MissionResult.ACCEPTED,
+        ),
+    ],
+)
+def test_fence_structure(fence, result):
+    assert fence_result(fence) == result
