@@ -274,7 +274,8 @@ class MissionTransfer:
 
     def _on_count(self, message: MissionCount, now_s: float, peer: Peer) -> Output:
         upload = self._upload
-        if upload is not None and upload.peer != peer:
+        if upload is not None and (upload.peer != peer or upload.mission_type != message.mission_type):
+            # One transfer at a time, like PX4: a second uploader, or the same one for another list, waits.
             return self._denied(peer, message.mission_type)
         if message.mission_type not in LISTS:
             return Output(sends=[Send(peer, MissionAck(MissionResult.UNSUPPORTED, message.mission_type))])

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import asyncio
+
 import pytest
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
-from missions.records import MissionType
+from missions.records import MissionResult, MissionType
 from tests.sim_harness.gcs import mavsdk_session, to_mavsdk
+from tests.sim_harness.pymav import PymavlinkGcs
 from tests.sim_harness.scenes import (
     HOME_LAT,
     HOME_LON,
@@ -101,5 +104,29 @@ def test_telemetry_position_and_home_arrive():
             home = await first(telemetry.subscribe_home())
             assert home.latitude_deg == pytest.approx(HOME_LAT, abs=1e-7)
             assert await first(telemetry.subscribe_armed()) is False
+
+    run(scenario())
+
+
+@pytest.mark.parametrize("autopilot", FLAVOURS)
+def test_pymavlink_and_mavsdk_at_the_same_time(autopilot):
+    mission = square_mission(home_item=autopilot == "ardupilot")
+
+    async def scenario():
+        async with mavsdk_session(autopilot=autopilot) as session:
+            raw = session.mission_raw
+            await raw.upload_geofence(to_mavsdk(fence_items()))
+            with PymavlinkGcs(session.vehicle.address) as gcs:
+                heartbeat = await asyncio.to_thread(gcs.recv, "HEARTBEAT")
+                assert heartbeat.get_srcSystem() == 1
+                # pymavlink downloads the fence while mavsdk uploads the mission.
+                fence_download = asyncio.to_thread(gcs.download, MissionType.FENCE)
+                fence, _ = await asyncio.gather(fence_download, raw.upload_mission(to_mavsdk(mission)))
+                await raw.upload_rally_points(to_mavsdk(rally_items()))
+                assert same_items(fence, fence_items())
+                assert same_items(await asyncio.to_thread(gcs.download, MissionType.RALLY), rally_items())
+                result = await asyncio.to_thread(gcs.upload, square_mission(side_m=5), MissionType.MISSION)
+                assert result == MissionResult.ACCEPTED
+            assert len(await raw.download_mission()) == len(square_mission())
 
     run(scenario())

@@ -109,6 +109,23 @@ def test_second_uploader_is_denied_while_a_transfer_runs():
     assert messages(machine.receive(MissionItem(square_mission()[0]), 0.2, peer=GCS)) == [MissionRequest(1)]
 
 
+def test_same_uploader_for_another_list_is_denied_and_its_first_upload_continues():
+    machine = MissionTransfer(max_items=10)
+    machine.receive(MissionCount(3), 0.0, peer=GCS)
+    out = machine.receive(MissionCount(2, MissionType.RALLY), 0.1, peer=GCS)
+    assert messages(out) == [MissionAck(MissionResult.DENIED, MissionType.RALLY)]
+    assert messages(machine.receive(MissionItem(square_mission()[0]), 0.2, peer=GCS)) == [MissionRequest(1)]
+
+
+def test_new_count_from_the_same_uploader_restarts_the_upload():
+    machine = MissionTransfer(max_items=10)
+    items = square_mission()
+    machine.receive(MissionCount(3), 0.0, peer=GCS)
+    machine.receive(MissionItem(items[0]), 0.0, peer=GCS)
+    assert messages(machine.receive(MissionCount(len(items)), 0.1, peer=GCS)) == [MissionRequest(0)]
+    assert messages(upload(machine, items)) == [MissionAck(MissionResult.ACCEPTED)]
+
+
 def test_no_space_above_max_items():
     machine = MissionTransfer(max_items=5)
     out = machine.receive(MissionCount(6), 0.0, peer=GCS)
