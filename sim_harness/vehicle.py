@@ -313,7 +313,14 @@ class SimVehicle:
             self._heard[address] = self._now()
             self._counters[f"rx_{message.get_type()}"] += 1
             if addressed_to(message, SYSTEM_ID, COMPONENT_ID):
-                self._dispatch(message, peer)
+                try:
+                    self._dispatch(message, peer)
+                except Exception as exc:  # a peer's odd message must never stop the vehicle
+                    self._counters["handler_errors"] += 1
+                    self._statustext(f"sim-harness: {message.get_type()} failed: {exc}"[:50])
+                    if message.get_type() in ("COMMAND_LONG", "COMMAND_INT"):
+                        ack = mavlink.MAVLink_command_ack_message(message.command, FAILED, 0, 0, *peer)
+                        self._send(ack, to=peer)
 
     def _dispatch(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
         transfer_message = to_transfer(message)
@@ -388,6 +395,7 @@ class SimVehicle:
             params = (message.param1, message.param2, message.param3, message.param4,
                       message.param5, message.param6, message.param7)  # fmt: skip
         result, reason, follow_up = self._command(message.command, params)
+        self._counters[f"command_{message.command}_result_{result}"] += 1
         self._send(mavlink.MAVLink_command_ack_message(message.command, result, 0, 0, *peer), to=peer)
         if reason:
             self._statustext(reason)
@@ -398,14 +406,14 @@ class SimVehicle:
         """Run one COMMAND_LONG/INT: (MAV_RESULT, reason for a refusal, messages to send after the ACK)."""
         c = mavlink
         if command == c.MAV_CMD_REQUEST_MESSAGE:
-            reply = self._requested(int(p[0]))
+            reply = self._requested(_whole(p[0], -1))
             return (ACCEPTED, "", [reply]) if reply is not None else (UNSUPPORTED, "", [])
         if command == c.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
             return ACCEPTED, "", [self._autopilot_version()]
         if command == c.MAV_CMD_SET_MESSAGE_INTERVAL:
             return ACCEPTED, "", []
         if command == c.MAV_CMD_COMPONENT_ARM_DISARM:
-            return self._arm_disarm(arm=p[0] >= 0.5, force=int(p[1]) == FORCE_MAGIC)
+            return self._arm_disarm(arm=p[0] >= 0.5, force=_whole(p[1]) == FORCE_MAGIC)
         if command == c.MAV_CMD_NAV_TAKEOFF:
             return self._takeoff(p[6])
         if command == c.MAV_CMD_MISSION_START:
@@ -420,7 +428,7 @@ class SimVehicle:
         if command == c.MAV_CMD_NAV_LAND:
             return self._set_mode(Mode.LAND)
         if command == c.MAV_CMD_DO_SET_MISSION_CURRENT:
-            if not self._flight.set_current(int(p[0])):
+            if not self._flight.set_current(_whole(p[0], -1)):
                 return DENIED, "no such mission item", []
             return ACCEPTED, "", [self._mission_current()]
         if command == c.MAV_CMD_DO_CHANGE_SPEED:
@@ -499,6 +507,10 @@ class SimVehicle:
                 case CurrentChanged():
                     self._send(self._mission_current())
                 case Disarmed():
+                    if self.config.autopilot == Autopilot.ARDUPILOT:
+                        # Real ArduPilot stays in AUTO / LAND here, but mavsdk 4.1 aborts the whole process
+                        # (std::future_error) when asked to arm an ArduPilot vehicle in those modes.
+                        self._flight.set_mode(Mode.HOLD)
                     self._send(self._heartbeat())
         self._check_fence()
 
@@ -607,6 +619,11 @@ class SimVehicle:
         self._send(self._mission_current())
         if not self._fence.empty:
             self._send(self._fence_status())
+
+
+def _whole(value: float, default: int = 0) -> int:
+    """A command parameter as an integer; NaN or infinity (\"unset\" on the wire) gives the default."""
+    return int(value) if math.isfinite(value) else default
 
 
 def _cm_s(value_m_s: float) -> int:

@@ -128,3 +128,29 @@ async def first(subscription):
         return await anext(subscription)
     finally:
         await subscription.aclose()
+
+
+def passes_in_order(track, targets, *, tolerance_m: float = 0.05) -> bool:
+    """Whether the track has a point within tolerance of each (lat, lon, alt AMSL) target, in order."""
+    from geographiclib.geodesic import Geodesic
+
+    index = 0
+    for lat, lon, alt in targets:
+        while index < len(track):
+            _t, t_lat, t_lon, t_alt = track[index]
+            index += 1
+            distance = Geodesic.WGS84.Inverse(lat, lon, t_lat, t_lon)["s12"]
+            if distance < tolerance_m and abs(t_alt - alt) < tolerance_m:
+                break
+        else:
+            return False
+    return True
+
+
+def waypoint_targets(items, *, skip_home: bool = False):
+    """(lat, lon, alt AMSL) of every NAV_WAYPOINT of a square mission (relative-altitude frame)."""
+    return [
+        (it.x / 1e7, it.y / 1e7, HOME_ALT + it.z)
+        for it in items[1 if skip_home else 0 :]
+        if it.command == Command.NAV_WAYPOINT
+    ]
