@@ -1,4 +1,78 @@
 """Mission, fence and scenario model, lat/lon <-> metres, MAVLink-shaped records and file codecs.
 
-Pure code: no sockets, no clocks.
+Pure code: no sockets, no clocks, no MAVLink library.
 """
+
+from .convert import (
+    fence_to_items,
+    items_to_fence,
+    items_to_mission,
+    items_to_rally,
+    mission_to_items,
+    rally_to_items,
+)
+from .errors import MissionFormatError, MissionsError, MissionValidationError
+from .frame import LocalFrame
+from .geometry import CIRCLE_ERROR_M, LocalFence, circle_polygon, circle_sides, fence_to_local
+from .model import (
+    AltitudeFrame,
+    Autopilot,
+    Circle,
+    Fence,
+    FinalAction,
+    Mission,
+    PlanDocument,
+    RallyPoint,
+    Scenario,
+    VehicleType,
+    Waypoint,
+)
+from .path import path_to_mission
+from .records import (
+    FENCE_COMMANDS,
+    Command,
+    Frame,
+    MissionItemRecord,
+    MissionResult,
+    MissionType,
+    deg_to_e7,
+    e7_to_deg,
+)
+
+__all__ = [
+    "CIRCLE_ERROR_M",
+    "FENCE_COMMANDS",
+    "AltitudeFrame",
+    "Autopilot",
+    "Circle",
+    "Command",
+    "Fence",
+    "FinalAction",
+    "Frame",
+    "LocalFence",
+    "LocalFrame",
+    "Mission",
+    "MissionFormatError",
+    "MissionItemRecord",
+    "MissionResult",
+    "MissionType",
+    "MissionValidationError",
+    "MissionsError",
+    "PlanDocument",
+    "RallyPoint",
+    "Scenario",
+    "VehicleType",
+    "Waypoint",
+    "circle_polygon",
+    "circle_sides",
+    "deg_to_e7",
+    "e7_to_deg",
+    "fence_to_items",
+    "fence_to_local",
+    "items_to_fence",
+    "items_to_mission",
+    "items_to_rally",
+    "mission_to_items",
+    "path_to_mission",
+    "rally_to_items",
+]

@@ -1,0 +1,83 @@
+"""lat/lon <-> metres: a WGS84 local tangent plane (east, north) at an origin.
+
+`to_local` is the exact ENU projection (pymap3d's ECEF -> ENU) of a point on the ellipsoid onto the
+plane tangent to the ellipsoid at the origin; `to_global` inverts it exactly, back onto the ellipsoid (a
+few fixed-point steps on the up component). Horizontal positions are taken on the ellipsoid, as maps and
+geodesics measure them, whatever the flying height (at 400 m a 10 km leg is 0.6 m longer than on the
+ellipsoid; the planner's metres are ellipsoid metres). `altitude_m` records the origin's altitude AMSL
+for the mission's altitudes, and does not affect the horizontal conversion.
+
+Distances from the origin in the plane are shorter than geodesic distances by about d^3 / (6 R^2):
+4 mm at 10 km, 0.5 m at 50 km, so keep the origin within a few km of the area of interest.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymap3d
+
+from .model import LatLon, check_position
+
+_INVERSE_STEPS = 6
+_INVERSE_TOLERANCE_M = 1e-9
+
+
+class LocalFrame:
+    """East/north metres on the WGS84 tangent plane at (latitude_deg, longitude_deg); altitude_m is AMSL."""
+
+    __slots__ = ("altitude_m", "latitude_deg", "longitude_deg")
+
+    def __init__(self, latitude_deg: float, longitude_deg: float, altitude_m: float = 0.0) -> None:
+        self.latitude_deg, self.longitude_deg = check_position(
+            latitude_deg, longitude_deg, "local frame origin"
+        )
+        self.altitude_m = float(altitude_m)
+
+    def __repr__(self) -> str:
+        return f"LocalFrame({self.latitude_deg!r}, {self.longitude_deg!r}, {self.altitude_m!r})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, LocalFrame):
+            return NotImplemented
+        return (self.latitude_deg, self.longitude_deg, self.altitude_m) == (
+            other.latitude_deg,
+            other.longitude_deg,
+            other.altitude_m,
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.latitude_deg, self.longitude_deg, self.altitude_m))
+
+    @property
+    def origin(self) -> LatLon:
+        return (self.latitude_deg, self.longitude_deg)
+
+    def to_local(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
+        """(east_m, north_m) of a position (on the ellipsoid)."""
+        east, north, _ = pymap3d.geodetic2enu(
+            latitude_deg,
+            longitude_deg,
+            0.0,
+            self.latitude_deg,
+            self.longitude_deg,
+            0.0,
+        )
+        return (float(east), float(north))
+
+    def to_global(self, east_m: float, north_m: float) -> LatLon:
+        """(latitude_deg, longitude_deg) of the point on the ellipsoid whose plane position is given."""
+        up = 0.0
+        lat = lon = 0.0
+        for _ in range(_INVERSE_STEPS):
+            lat, lon, height = pymap3d.enu2geodetic(
+                east_m, north_m, up, self.latitude_deg, self.longitude_deg, 0.0
+            )
+            error = float(height)
+            if abs(error) < _INVERSE_TOLERANCE_M:
+                break
+            up -= error
+        return (float(lat), float(lon) if abs(float(lon)) <= 180.0 else math.remainder(float(lon), 360.0))
+
+    def polygon_to_local(self, vertices: tuple[LatLon, ...]) -> list[tuple[float, float]]:
+        return [self.to_local(lat, lon) for lat, lon in vertices]

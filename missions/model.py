@@ -1,0 +1,391 @@
+"""The mission, fence, rally and scenario model: frozen values with units in their names.
+
+Positions are (latitude_deg, longitude_deg) on WGS84. Unset is `None`, never NaN (NaN is a wire
+convention and stays in the records and file codecs). Constructors normalise their input (lists become
+tuples, a polygon's repeated closing vertex is dropped, strings become enums) and validate it, so an
+invalid value cannot exist: a `MissionValidationError` names the offending element.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from enum import Enum, StrEnum
+from typing import TypeVar
+
+from shapely.geometry import LinearRing, Polygon
+
+from .errors import MissionValidationError
+from .records import Command
+
+LatLon = tuple[float, float]
+"""(latitude_deg, longitude_deg)."""
+
+LatLonPolygon = tuple[LatLon, ...]
+"""A polygon's vertices in order, not closed (the first vertex is not repeated)."""
+
+_E = TypeVar("_E", bound=Enum)
+
+
+class AltitudeFrame(StrEnum):
+    """What a waypoint's altitude is measured from."""
+
+    RELATIVE = "relative"
+    """Above the home position."""
+    AMSL = "amsl"
+    """Above mean sea level."""
+    TERRAIN = "terrain"
+    """Above the terrain under the waypoint."""
+
+
+class Autopilot(StrEnum):
+    """Flight-controller flavour; ArduPilot keeps home at mission seq 0, PX4 does not."""
+
+    PX4 = "px4"
+    ARDUPILOT = "ardupilot"
+
+
+class VehicleType(StrEnum):
+    COPTER = "copter"
+    PLANE = "plane"
+    ROVER = "rover"
+
+
+class FinalAction(StrEnum):
+    """What a planned mission does at the goal."""
+
+    LAND = "land"
+    RTL = "rtl"
+    LOITER = "loiter"
+
+
+def as_choice(enum_type: type[_E], value: object, what: str) -> _E:
+    """`value` (an enum member or its string) as `enum_type`; a typo lists the valid choices."""
+    if isinstance(value, enum_type):
+        return value
+    try:
+        return enum_type(str(value).lower())
+    except ValueError:
+        choices = ", ".join(repr(m.value) for m in enum_type)
+        raise MissionValidationError(f"{value!r} is not one of {choices}", item=what) from None
+
+
+def check_position(latitude_deg: float, longitude_deg: float, what: str) -> LatLon:
+    """A finite, in-range (lat, lon) as floats, or a `MissionValidationError` naming `what`."""
+    try:
+        lat, lon = float(latitude_deg), float(longitude_deg)
+    except (TypeError, ValueError):
+        raise MissionValidationError(
+            f"{what}: position {latitude_deg!r}, {longitude_deg!r} is not numeric"
+        ) from None
+    if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
+        raise MissionValidationError(f"latitude {lat!r} out of range [-90, 90]", item=what)
+    if not (math.isfinite(lon) and -180.0 <= lon <= 180.0):
+        raise MissionValidationError(f"longitude {lon!r} out of range [-180, 180]", item=what)
+    return lat, lon
+
+
+def check_polygon(vertices: Iterable[Sequence[float]], what: str) -> LatLonPolygon:
+    """Validated, normalised polygon vertices: >= 3 distinct in-range vertices, a simple ring, area > 0."""
+    points = []
+    for index, vertex in enumerate(vertices, start=1):
+        if len(vertex) != 2:
+            raise MissionValidationError(f"vertex {index} is not a (lat, lon) pair: {vertex!r}", item=what)
+        points.append(check_position(vertex[0], vertex[1], f"{what} vertex {index}"))
+    if len(points) > 1 and points[0] == points[-1]:
+        points.pop()
+    if len(points) < 3:
+        raise MissionValidationError(f"{len(points)} vertices, a polygon needs at least 3", item=what)
+    ring = LinearRing([(lon, lat) for lat, lon in points])
+    if Polygon(ring).area == 0.0:
+        raise MissionValidationError("the polygon has no area", item=what)
+    if not ring.is_simple:
+        raise MissionValidationError("the polygon intersects itself", item=what)
+    return tuple(points)
+
+
+def _check_optional_number(value: float | None, what: str) -> float | None:
+    if value is None:
+        return None
+    number = float(value)
+    if not math.isfinite(number):
+        raise MissionValidationError(f"{value!r} is not finite (use None for unset)", item=what)
+    return number
+
+
+POSITIONLESS_COMMANDS = frozenset({Command.NAV_RETURN_TO_LAUNCH, Command.DO_CHANGE_SPEED})
+"""Mission commands that carry no position and no altitude."""
+
+POSITIONED_COMMANDS = frozenset({Command.NAV_WAYPOINT, Command.NAV_LOITER_UNLIM, Command.NAV_LOITER_TIME})
+"""Mission commands that need a position and an altitude."""
+
+MISSION_COMMANDS = frozenset(Command) - {
+    Command.NAV_FENCE_RETURN_POINT,
+    Command.NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+    Command.NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+    Command.NAV_FENCE_CIRCLE_INCLUSION,
+    Command.NAV_FENCE_CIRCLE_EXCLUSION,
+    Command.NAV_RALLY_POINT,
+}
+"""Commands this package accepts in a MISSION list."""
+
+
+@dataclass(frozen=True, slots=True)
+class Waypoint:
+    """One mission item.
+
+    `params` are MAVLink param1..param4 (None = unset, NaN on the wire). For NAV_WAYPOINT, param2 is the
+    acceptance radius and lives in `acceptance_radius_m` (0 and unset both mean the autopilot default).
+    Commands without a position (RTL, DO_CHANGE_SPEED) have latitude, longitude and altitude None; a
+    NAV_TAKEOFF or NAV_LAND without a position means "here".
+    """
+
+    latitude_deg: float | None
+    longitude_deg: float | None
+    altitude_m: float | None = None
+    frame: AltitudeFrame = field(default=AltitudeFrame.RELATIVE, kw_only=True)
+    command: Command = field(default=Command.NAV_WAYPOINT, kw_only=True)
+    params: tuple[float | None, float | None, float | None, float | None] = field(
+        default=(0.0, 0.0, 0.0, None), kw_only=True
+    )
+    acceptance_radius_m: float | None = field(default=None, kw_only=True)
+    autocontinue: bool = field(default=True, kw_only=True)
+
+    def __post_init__(self) -> None:
+        what = "waypoint"
+        try:
+            command = Command(int(self.command))
+        except ValueError:
+            raise MissionValidationError(f"unknown command {self.command!r}", item=what) from None
+        if command not in MISSION_COMMANDS:
+            raise MissionValidationError(f"command {command.name} does not belong in a mission", item=what)
+        object.__setattr__(self, "command", command)
+        object.__setattr__(self, "frame", as_choice(AltitudeFrame, self.frame, f"{what} frame"))
+        if (self.latitude_deg is None) != (self.longitude_deg is None):
+            raise MissionValidationError("latitude and longitude must both be set or both None", item=what)
+        if self.latitude_deg is not None:
+            lat, lon = check_position(self.latitude_deg, self.longitude_deg, what)
+            object.__setattr__(self, "latitude_deg", lat)
+            object.__setattr__(self, "longitude_deg", lon)
+        object.__setattr__(self, "altitude_m", _check_optional_number(self.altitude_m, f"{what} altitude_m"))
+        params = tuple(self.params)
+        if len(params) != 4:
+            raise MissionValidationError(
+                f"{what}: params must be 4 values (param1..param4), got {len(params)}"
+            )
+        params = tuple(_check_optional_number(p, f"{what} param{i}") for i, p in enumerate(params, 1))
+        radius = _check_optional_number(self.acceptance_radius_m, f"{what} acceptance_radius_m")
+        if command == Command.NAV_WAYPOINT:
+            if radius is None:
+                radius = params[1]
+            params = (params[0], 0.0, params[2], params[3])
+        if radius is not None and radius < 0:
+            raise MissionValidationError(f"acceptance_radius_m {radius!r} is negative", item=what)
+        object.__setattr__(self, "acceptance_radius_m", radius or None)
+        object.__setattr__(self, "params", params)
+        object.__setattr__(self, "autocontinue", bool(self.autocontinue))
+        if command in POSITIONLESS_COMMANDS and self.latitude_deg is not None:
+            raise MissionValidationError(f"{command.name} takes no position", item=what)
+
+    @property
+    def position(self) -> LatLon | None:
+        """(lat, lon), or None for an item without a position."""
+        if self.latitude_deg is None or self.longitude_deg is None:
+            return None
+        return (self.latitude_deg, self.longitude_deg)
+
+
+@dataclass(frozen=True, slots=True)
+class Mission:
+    """A mission: its items in order, and the planned home when known (its altitude is AMSL: the home's
+    frame is set to AMSL)."""
+
+    items: tuple[Waypoint, ...]
+    home: Waypoint | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "items", tuple(self.items))
+        for index, item in enumerate(self.items):
+            if not isinstance(item, Waypoint):
+                raise MissionValidationError(f"mission item {index}: expected a Waypoint, got {item!r}")
+        if self.home is not None:
+            if not isinstance(self.home, Waypoint) or self.home.position is None:
+                raise MissionValidationError(
+                    f"mission home: expected a Waypoint with a position, got {self.home!r}"
+                )
+            if self.home.frame != AltitudeFrame.AMSL:
+                object.__setattr__(self, "home", dataclasses.replace(self.home, frame=AltitudeFrame.AMSL))
+
+    def positions(self) -> tuple[LatLon, ...]:
+        """The positions the mission visits, in order (items without a position are skipped)."""
+        return tuple(p for p in (item.position for item in self.items) if p is not None)
+
+
+@dataclass(frozen=True, slots=True)
+class Circle:
+    """A circular zone: centre and radius in metres (> 0)."""
+
+    latitude_deg: float
+    longitude_deg: float
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        lat, lon = check_position(self.latitude_deg, self.longitude_deg, "circle")
+        radius = float(self.radius_m)
+        if not (math.isfinite(radius) and radius > 0):
+            raise MissionValidationError(f"circle: radius {self.radius_m!r} must be > 0")
+        object.__setattr__(self, "latitude_deg", lat)
+        object.__setattr__(self, "longitude_deg", lon)
+        object.__setattr__(self, "radius_m", radius)
+
+
+def _polygons(value: Iterable[Iterable[Sequence[float]]], what: str) -> tuple[LatLonPolygon, ...]:
+    return tuple(check_polygon(p, f"{what} {i}") for i, p in enumerate(value, start=1))
+
+
+def _circles(value: Iterable[Circle], what: str) -> tuple[Circle, ...]:
+    circles = tuple(value)
+    for index, circle in enumerate(circles, start=1):
+        if not isinstance(circle, Circle):
+            raise MissionValidationError(f"{what} {index}: expected a Circle, got {circle!r}")
+    return circles
+
+
+@dataclass(frozen=True, slots=True)
+class Fence:
+    """A geofence: inclusion and exclusion polygons (lists of (lat, lon)) and circles, and a return point.
+
+    Several inclusion zones are intersected (ArduPilot's default: the vehicle must be inside all of them).
+    """
+
+    inclusion_polygons: tuple[LatLonPolygon, ...] = ()
+    exclusion_polygons: tuple[LatLonPolygon, ...] = ()
+    inclusion_circles: tuple[Circle, ...] = ()
+    exclusion_circles: tuple[Circle, ...] = ()
+    return_point: LatLon | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "inclusion_polygons", _polygons(self.inclusion_polygons, "fence inclusion polygon")
+        )
+        object.__setattr__(
+            self, "exclusion_polygons", _polygons(self.exclusion_polygons, "fence exclusion polygon")
+        )
+        object.__setattr__(
+            self, "inclusion_circles", _circles(self.inclusion_circles, "fence inclusion circle")
+        )
+        object.__setattr__(
+            self, "exclusion_circles", _circles(self.exclusion_circles, "fence exclusion circle")
+        )
+        if self.return_point is not None:
+            point = tuple(self.return_point)
+            if len(point) != 2:
+                raise MissionValidationError(f"fence return point: expected (lat, lon), got {point!r}")
+            object.__setattr__(self, "return_point", check_position(*point, "fence return point"))
+
+    @property
+    def is_empty(self) -> bool:
+        return not (
+            self.inclusion_polygons
+            or self.exclusion_polygons
+            or self.inclusion_circles
+            or self.exclusion_circles
+            or self.return_point
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class RallyPoint:
+    """A safe landing / loiter point; altitude relative to home."""
+
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        lat, lon = check_position(self.latitude_deg, self.longitude_deg, "rally point")
+        object.__setattr__(self, "latitude_deg", lat)
+        object.__setattr__(self, "longitude_deg", lon)
+        altitude = _check_optional_number(self.altitude_m, "rally point altitude_m")
+        object.__setattr__(self, "altitude_m", 0.0 if altitude is None else altitude)
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """The offline input of `companion plan` and of the demo.
+
+    `home` carries the home altitude AMSL; `start` None means "from home"; `obstacles` are extra
+    exclusion polygons that are not part of the vehicle's fence (e.g. no-fly zones from a GeoJSON file);
+    `margin_m` is the clearance the route keeps from every zone and the fence; `cruise_altitude_m` is
+    relative to home.
+    """
+
+    home: Waypoint
+    start: LatLon | None
+    goal: LatLon
+    fence: Fence = Fence()
+    obstacles: tuple[LatLonPolygon, ...] = ()
+    margin_m: float = 5.0
+    cruise_altitude_m: float = 30.0
+    vehicle_type: VehicleType = VehicleType.COPTER
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.home, Waypoint) or self.home.position is None:
+            raise MissionValidationError(
+                f"scenario home: expected a Waypoint with a position, got {self.home!r}"
+            )
+        if self.start is not None:
+            object.__setattr__(self, "start", check_position(*tuple(self.start), "scenario start"))
+        object.__setattr__(self, "goal", check_position(*tuple(self.goal), "scenario goal"))
+        if not isinstance(self.fence, Fence):
+            raise MissionValidationError(f"scenario fence: expected a Fence, got {self.fence!r}")
+        object.__setattr__(self, "obstacles", _polygons(self.obstacles, "scenario obstacle"))
+        margin = float(self.margin_m)
+        if not (math.isfinite(margin) and margin >= 0):
+            raise MissionValidationError(f"scenario margin_m: {self.margin_m!r} must be >= 0")
+        object.__setattr__(self, "margin_m", margin)
+        cruise = float(self.cruise_altitude_m)
+        if not (math.isfinite(cruise) and cruise > 0):
+            raise MissionValidationError(
+                f"scenario cruise_altitude_m: {self.cruise_altitude_m!r} must be > 0"
+            )
+        object.__setattr__(self, "cruise_altitude_m", cruise)
+        object.__setattr__(
+            self, "vehicle_type", as_choice(VehicleType, self.vehicle_type, "scenario vehicle_type")
+        )
+        object.__setattr__(self, "name", str(self.name))
+
+    @property
+    def start_position(self) -> LatLon:
+        """Where the route begins: `start`, or home when `start` is None."""
+        if self.start is not None:
+            return self.start
+        position = self.home.position
+        assert position is not None
+        return position
+
+
+@dataclass(frozen=True, slots=True)
+class PlanDocument:
+    """What a plan file holds: an optional mission, a fence and rally points.
+
+    `autopilot` and `vehicle_type` record the file's firmware / vehicle when it names them (QGC .plan).
+    """
+
+    mission: Mission | None = None
+    fence: Fence = Fence()
+    rally: tuple[RallyPoint, ...] = ()
+    autopilot: Autopilot | None = field(default=None, kw_only=True)
+    vehicle_type: VehicleType | None = field(default=None, kw_only=True)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rally", tuple(self.rally))
+        if self.autopilot is not None:
+            object.__setattr__(self, "autopilot", as_choice(Autopilot, self.autopilot, "document autopilot"))
+        if self.vehicle_type is not None:
+            object.__setattr__(
+                self, "vehicle_type", as_choice(VehicleType, self.vehicle_type, "document vehicle_type")
+            )

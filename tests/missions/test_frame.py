@@ -1,0 +1,74 @@
+"""LocalFrame against geographiclib's geodesic as an independent oracle."""
+
+import math
+
+import numpy as np
+import pytest
+from geographiclib.geodesic import Geodesic
+
+from missions import LocalFrame
+
+GEOD = Geodesic.WGS84
+ORIGINS = [(47.397742, 8.545594), (-35.363261, 149.165230), (64.1, -21.9), (0.5, -179.99)]
+
+
+def _plane_error(d_m: float) -> float:
+    """Expected tangent-plane shortening of a distance d from the origin: d^3 / (6 R^2), with slack."""
+    return 1.5 * d_m**3 / (6 * 6.35e6**2) + 1e-6
+
+
+@pytest.mark.parametrize("origin", ORIGINS)
+@pytest.mark.parametrize("distance_m", [1_000.0, 10_000.0, 50_000.0])
+def test_distance_and_bearing_from_the_origin(origin, distance_m):
+    frame = LocalFrame(*origin)
+    for azimuth in range(0, 360, 15):
+        target = GEOD.Direct(*origin, azimuth, distance_m)
+        east, north = frame.to_local(target["lat2"], target["lon2"])
+        error = math.hypot(
+            east - distance_m * math.sin(math.radians(azimuth)),
+            north - distance_m * math.cos(math.radians(azimuth)),
+        )
+        assert error < _plane_error(distance_m)
+        if distance_m <= 10_000.0:
+            assert error < 0.01
+
+
+@pytest.mark.parametrize("origin", ORIGINS)
+def test_pairwise_distances_within_1_cm_over_a_10_km_square(origin):
+    frame = LocalFrame(*origin)
+    rng = np.random.default_rng(7)
+    points_m = rng.uniform(-5_000.0, 5_000.0, size=(40, 2))
+    points = [frame.to_global(e, n) for e, n in points_m]
+    worst = 0.0
+    for i in range(len(points)):
+        for j in range(i + 1, len(points)):
+            geodesic = GEOD.Inverse(*points[i], *points[j])["s12"]
+            planar = math.dist(points_m[i], points_m[j])
+            worst = max(worst, abs(geodesic - planar))
+    assert worst < 0.01
+
+
+@pytest.mark.parametrize("origin", ORIGINS)
+@pytest.mark.parametrize("extent_m", [1_000.0, 10_000.0, 50_000.0])
+def test_round_trip_is_exact(origin, extent_m):
+    frame = LocalFrame(*origin)
+    rng = np.random.default_rng(11)
+    for east, north in rng.uniform(-extent_m, extent_m, size=(50, 2)):
+        lat, lon = frame.to_global(east, north)
+        back = frame.to_local(lat, lon)
+        assert math.dist(back, (east, north)) < 1e-6
+
+
+def test_flat_earth_would_fail_this_test():
+    """The oracle is sharp enough to catch the equirectangular approximation (metres off at 10 km)."""
+    origin = ORIGINS[0]
+    target = GEOD.Direct(*origin, 45.0, 10_000.0)
+    r = 6_371_000.0
+    east = math.radians(target["lon2"] - origin[1]) * r * math.cos(math.radians(origin[0]))
+    north = math.radians(target["lat2"] - origin[0]) * r
+    assert math.hypot(east - 10_000 * math.sin(math.pi / 4), north - 10_000 * math.cos(math.pi / 4)) > 1.0
+
+
+def test_altitude_does_not_change_horizontal_metres():
+    low, high = LocalFrame(47.0, 8.0, 0.0), LocalFrame(47.0, 8.0, 3000.0)
+    assert low.to_local(47.01, 8.01) == high.to_local(47.01, 8.01)
