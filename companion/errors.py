@@ -1,0 +1,122 @@
+"""The companion's one error hierarchy: every failure a user can cause or meet has a class and an exit code.
+
+Split by who is to blame, as h11 does: `UsageError` and `InputError` are the operator's, `NoPath` is the
+geometry's, `ConnectionTimeout` is the link's, `LocalProtocolError` is ours (we misused the mavsdk API), and
+`VehicleProtocolError` / `VehicleRejected` are the peer's. The CLI prints `str(error)` as one line on stderr
+and returns `error.exit_code`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_USAGE = 2
+EXIT_NO_PATH = 3
+EXIT_CONNECTION = 4
+EXIT_REJECTED = 5
+EXIT_VERIFICATION = 6
+EXIT_INPUT = 7
+
+
+class CompanionError(Exception):
+    """Root of every error the companion raises on purpose."""
+
+    exit_code: int = EXIT_INTERNAL
+
+
+class UsageError(CompanionError):
+    """The command line is wrong (unknown flag, malformed value, conflicting options)."""
+
+    exit_code = EXIT_USAGE
+
+
+class InputError(CompanionError):
+    """An input file or its geometry is unusable; the message names the file."""
+
+    exit_code = EXIT_INPUT
+
+    def __init__(self, file: str, reason: str) -> None:
+        super().__init__(f"{file}: {reason}")
+        self.file = file
+        self.reason = reason
+
+
+class NoPath(CompanionError):
+    """No collision-free route exists (wraps `planner.NoPathError`), or a route failed the leg check."""
+
+    exit_code = EXIT_NO_PATH
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class UnsafeLeg(NoPath):
+    """The independent pre-upload check found a leg that violates the fence or a zone by the margin."""
+
+    def __init__(self, leg: int, zone: str, detail: str) -> None:
+        super().__init__(f"refusing to upload: leg {leg} {detail} {zone}")
+        self.leg = leg
+        self.zone = zone
+
+
+class ConnectionTimeout(CompanionError):
+    """No autopilot heartbeat (or no answer) within the timeout; the message names the URL."""
+
+    exit_code = EXIT_CONNECTION
+
+    def __init__(self, url: str, reason: str) -> None:
+        super().__init__(f"{url}: {reason}")
+        self.url = url
+        self.reason = reason
+
+
+class ProtocolError(CompanionError):
+    """A MAVLink transfer failed for a protocol reason."""
+
+
+class LocalProtocolError(ProtocolError):
+    """We asked mavsdk for something it refuses locally (a bug on our side, not the vehicle's)."""
+
+    exit_code = EXIT_INTERNAL
+
+    def __init__(self, call: str, result: Any) -> None:
+        name = getattr(result, "name", str(result))
+        super().__init__(f"internal error: mavsdk refused {call} locally ({name}); please report this")
+        self.call = call
+        self.result = result
+
+
+class VehicleProtocolError(ProtocolError):
+    """The vehicle misbehaved or refused: keeps mavsdk's result enum and the call that failed."""
+
+    exit_code = EXIT_REJECTED
+
+    def __init__(self, call: str, result: Any, detail: str = "") -> None:
+        name = getattr(result, "name", str(result))
+        text = f"vehicle rejected {call}: {name}"
+        super().__init__(f"{text} ({detail})" if detail else text)
+        self.call = call
+        self.result = result
+
+
+class VehicleRejected(VehicleProtocolError):
+    """The vehicle answered an upload or a command with a refusal (MISSION_ACK / COMMAND_ACK not accepted)."""
+
+
+class VerificationFailed(CompanionError):
+    """The read-back differs from what was uploaded; names the first differing item and field."""
+
+    exit_code = EXIT_VERIFICATION
+
+    def __init__(self, what: str, seq: int, field: str, expected: Any, actual: Any) -> None:
+        super().__init__(
+            f"verification failed: {what} item {seq} {field}: uploaded {expected!r}, vehicle has {actual!r}"
+        )
+        self.what = what
+        self.seq = seq
+        self.field = field
+        self.expected = expected
+        self.actual = actual
