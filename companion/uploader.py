@@ -8,6 +8,7 @@ to an internal loopback port that the pymavlink side (`companion.link`) listens 
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
 import struct
 import sys
@@ -24,6 +25,7 @@ from mavsdk.asyncio import (
     System,
 )
 from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
+from mavsdk.logging import LogLevel, log_subscribe
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRawError, MissionRawResult
 
 from companion.errors import (
@@ -48,6 +50,14 @@ _RETRY = {MissionRawResult.BUSY, MissionRawResult.INVALID_SEQUENCE, MissionRawRe
 _NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "geofence", MissionType.RALLY: "rally points"}
 
 Progress = Callable[[str], None]
+_log = logging.getLogger("companion.mavsdk")
+_LEVELS = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARN: logging.WARNING}
+
+
+def _route_mavsdk_log(level: LogLevel, message: str, file: str | None, line: int) -> bool:
+    """mavsdk's own log lines go to Python logging (never to stdout, which --json owns)."""
+    _log.log(_LEVELS.get(level, logging.ERROR), "%s", message)
+    return True
 
 
 def _stderr(line: str) -> None:
@@ -149,6 +159,7 @@ class MavsdkUploader:
 
     async def open(self) -> None:
         """Create the mavsdk instance and its connections (does not wait for the vehicle)."""
+        log_subscribe(_route_mavsdk_log)
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER))
         forwarding = ForwardingOption.ON if self._forward_port is not None else ForwardingOption.OFF
         try:

@@ -1,0 +1,78 @@
+"""The independent pre-upload check: every leg against the fence and every zone, with the margin.
+
+Deliberately separate from the planner (plain shapely distances on the original, uninflated zones), so a
+planner bug cannot pass its own test. A failure names the leg and the zone.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
+
+from companion.errors import UnsafeLeg
+
+LEG_TOLERANCE_M = 0.05
+"""Slack on the margin: the planner's polygonal inflation (chords of the rounded corners fall ~2 cm inside a
+5 m margin) plus the 1e-7 degree rounding of MISSION_ITEM_INT (~1 cm)."""
+
+
+def _leg(a: tuple[float, float], b: tuple[float, float]) -> BaseGeometry:
+    return Point(a) if a == b else LineString([a, b])
+
+
+def leg_violation(
+    a: tuple[float, float],
+    b: tuple[float, float],
+    fence: object,
+    margin_m: float,
+    *,
+    tolerance_m: float = LEG_TOLERANCE_M,
+) -> tuple[str, str] | None:
+    """(zone label, what is wrong) for the leg a->b in local metres, or None when it is clear.
+
+    `fence` is a `missions.LocalFence` (inclusion polygon or None, exclusions with their labels).
+    """
+    leg = _leg(a, b)
+    need = margin_m - tolerance_m
+    inclusion = fence.inclusion
+    if inclusion is not None:
+        if not inclusion.covers(leg):
+            return ("the inclusion fence", "leaves")
+        clearance = inclusion.boundary.distance(leg)
+        if clearance < need:
+            return ("the inclusion fence", f"comes within {clearance:.2f} m (margin {margin_m:g} m) of")
+    for zone, label in zip(fence.exclusions, fence.labels, strict=True):
+        clearance = zone.distance(leg)
+        if clearance <= 0.0:
+            return (label, "crosses")
+        if clearance < need:
+            return (label, f"comes within {clearance:.2f} m (margin {margin_m:g} m) of")
+    return None
+
+
+def check_path(
+    points_m: Sequence[tuple[float, float]],
+    fence: object,
+    margin_m: float,
+    *,
+    tolerance_m: float = LEG_TOLERANCE_M,
+    first_leg: int = 1,
+) -> None:
+    """Raise `UnsafeLeg` for the first leg (numbered from `first_leg`) that fails `leg_violation`."""
+    for index, (a, b) in enumerate(itertools.pairwise(points_m)):
+        found = leg_violation(tuple(a), tuple(b), fence, margin_m, tolerance_m=tolerance_m)
+        if found is not None:
+            zone, detail = found
+            raise UnsafeLeg(first_leg + index, zone, detail)
+
+
+def minimum_clearance(points_m: Sequence[tuple[float, float]], fence: object) -> float:
+    """The smallest distance from the path to any zone or to the inclusion boundary (metres)."""
+    path = _leg(tuple(points_m[0]), tuple(points_m[-1])) if len(points_m) < 2 else LineString(points_m)
+    distances = [zone.distance(path) for zone in fence.exclusions]
+    if fence.inclusion is not None:
+        distances.append(fence.inclusion.boundary.distance(path))
+    return min(distances, default=float("inf"))

@@ -1,0 +1,225 @@
+"""Fence -> local frame -> planner -> mission, with the independent leg check; no I/O.
+
+`plan_route` is what `plan`, `route` and the demo share; `repair_items` re-routes the legs of an existing
+mission (MISSION_ITEM_INT records) that cross a zone or leave the fence, keeping the operator's items.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import missions
+import planner
+from companion.checks import check_path, leg_violation, minimum_clearance
+from companion.errors import InputError, NoPath, UsageError
+from missions.records import Command, MissionItemRecord, MissionType, deg_to_e7, e7_to_deg
+
+METHODS = ("vg", "esovg", "iesovg")
+DEFAULT_MARGIN_M = 5.0
+"""As ArduPilot's OA_MARGIN_MAX."""
+
+LatLon = tuple[float, float]
+
+_POSITIONAL = {
+    int(Command.NAV_WAYPOINT),
+    int(Command.NAV_LOITER_UNLIM),
+    18,  # NAV_LOITER_TURNS
+    int(Command.NAV_LOITER_TIME),
+    int(Command.NAV_LAND),
+    int(Command.NAV_TAKEOFF),
+    31,  # NAV_LOITER_TO_ALT
+}
+_DO_JUMP = 177
+
+
+@dataclass(frozen=True, slots=True)
+class RoutePlan:
+    """A planned route: the planner's result, the path in metres and on the globe, and its mission."""
+
+    plan: object
+    frame: missions.LocalFrame
+    local_fence: object
+    path_m: tuple[tuple[float, float], ...]
+    mission: missions.Mission
+    margin_m: float
+    cruise_altitude_m: float
+    plan_ms: float
+
+    @property
+    def waypoints(self) -> list[list[float]]:
+        """The route as [lat, lon, alt above home] triples (start included)."""
+        return [[*self.frame.to_global(e, n), self.cruise_altitude_m] for e, n in self.path_m]
+
+    @property
+    def clearance_m(self) -> float:
+        """Smallest distance from the route to any zone or the fence boundary."""
+        return minimum_clearance(self.path_m, self.local_fence)
+
+
+def check_method(method: str) -> str:
+    """The method name, lower-cased; `UsageError` listing the choices for a typo."""
+    name = method.lower()
+    if name not in METHODS:
+        raise UsageError(f"unknown method {method!r} (choose from {', '.join(METHODS)})")
+    return name
+
+
+def local_fence(
+    fence: missions.Fence, frame: missions.LocalFrame, *, extra_obstacles: Sequence = (), source: str
+) -> object:
+    """`missions.fence_to_local`, its geometry errors as `InputError` naming `source`."""
+    try:
+        return missions.fence_to_local(fence, frame, extra_obstacles=tuple(extra_obstacles))
+    except (missions.MissionsError, ValueError) as exc:
+        raise InputError(source, f"unusable fence: {exc}") from exc
+
+
+def configuration_space(fence_m: object, margin_m: float, *, source: str) -> planner.ConfigurationSpace:
+    """The planner's prepared obstacles for this fence and margin."""
+    try:
+        return planner.ConfigurationSpace(fence_m.exclusions, fence=fence_m.inclusion, margin=margin_m)
+    except planner.InvalidGeometryError as exc:
+        raise InputError(source, f"invalid geometry: {exc}") from exc
+
+
+def search(
+    space: planner.ConfigurationSpace, start_m: tuple[float, float], goal_m: tuple[float, float], method: str
+) -> tuple[object, float]:
+    """(plan, milliseconds); `NoPath` when the planner finds none."""
+    began = time.perf_counter()
+    try:
+        result = space.plan(start_m, goal_m, method=method)
+    except planner.NoPathError as exc:
+        raise NoPath(f"no collision-free path: {getattr(exc, 'reason', exc)}") from exc
+    except planner.InvalidGeometryError as exc:
+        raise NoPath(f"no collision-free path: {exc}") from exc
+    return result, (time.perf_counter() - began) * 1000.0
+
+
+def plan_route(
+    fence: missions.Fence,
+    frame: missions.LocalFrame,
+    start: LatLon,
+    goal: LatLon,
+    *,
+    home: missions.Waypoint,
+    margin_m: float = DEFAULT_MARGIN_M,
+    method: str = "iesovg",
+    extra_obstacles: Sequence = (),
+    cruise_altitude_m: float = 30.0,
+    takeoff: bool = True,
+    final_action: str | None = None,
+    speed_m_s: float | None = None,
+    source: str = "vehicle fence",
+    space: planner.ConfigurationSpace | None = None,
+    fence_m: object | None = None,
+) -> RoutePlan:
+    """Plan start -> goal around the fence and zones, build the mission, and check every leg.
+
+    Pass `space` and `fence_m` to plan several times on one prepared configuration space.
+    """
+    if margin_m < 0:
+        raise UsageError(f"--margin must be >= 0, not {margin_m:g}")
+    fence_m = fence_m or local_fence(fence, frame, extra_obstacles=extra_obstacles, source=source)
+    space = space or configuration_space(fence_m, margin_m, source=source)
+    start_m, goal_m = frame.to_local(*start), frame.to_local(*goal)
+    result, plan_ms = search(space, start_m, goal_m, check_method(method))
+    path_m = tuple((float(e), float(n)) for e, n in result.waypoints)
+    check_path(path_m, fence_m, margin_m)
+    mission = missions.path_to_mission(
+        path_m,
+        frame,
+        cruise_altitude_m=cruise_altitude_m,
+        takeoff=takeoff,
+        final_action=final_action,
+        speed_m_s=speed_m_s,
+        home=home,
+    )
+    return RoutePlan(result, frame, fence_m, path_m, mission, margin_m, cruise_altitude_m, plan_ms)
+
+
+# repair ----------------------------------------------------------------------------------------------------
+def item_target(item: MissionItemRecord, *, home: LatLon, autopilot: str) -> LatLon | None:
+    """Where the vehicle flies for this item: its position, home for RTL, None when it does not move
+    (commands without a position, a takeoff at 0/0 meaning "here", ArduPilot's seq-0 home)."""
+    if autopilot == "ardupilot" and item.seq == 0:
+        return None
+    if item.command == Command.NAV_RETURN_TO_LAUNCH:
+        return home
+    if item.command in _POSITIONAL and (item.x, item.y) != (0, 0):
+        return (e7_to_deg(item.x), e7_to_deg(item.y))
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class Repair:
+    """The repaired list and which original items got a detour inserted before them."""
+
+    items: tuple[MissionItemRecord, ...]
+    repaired_before: tuple[int, ...]
+    inserted: int
+
+
+def repair_items(
+    items: Sequence[MissionItemRecord],
+    *,
+    frame: missions.LocalFrame,
+    fence_m: object,
+    space: planner.ConfigurationSpace,
+    start: LatLon,
+    home: LatLon,
+    margin_m: float,
+    method: str = "iesovg",
+    autopilot: str = "px4",
+) -> Repair:
+    """Insert detour waypoints before every item whose incoming leg is not clear.
+
+    The first leg starts at `start` (where the vehicle is); RTL legs end at `home`. ArduPilot's seq 0 (home)
+    is not a leg. Inserted waypoints take the target item's frame and altitude (the previous item's for a
+    landing), DO_JUMP targets are renumbered, and the repaired route is checked again as a whole.
+    """
+    out: list[MissionItemRecord] = []
+    new_seq: dict[int, int] = {}
+    repaired: list[int] = []
+    previous, previous_item = start, None
+    route_m = [frame.to_local(*start)]
+    for item in items:
+        target = item_target(item, home=home, autopilot=autopilot)
+        if target is not None:
+            a, b = frame.to_local(*previous), frame.to_local(*target)
+            if leg_violation(a, b, fence_m, margin_m) is not None:
+                try:
+                    detour, _ms = search(space, a, b, method)
+                except NoPath as exc:
+                    raise NoPath(f"mission item {item.seq}: {exc.reason}") from exc
+                template = previous_item if item.command == Command.NAV_LAND and previous_item else item
+                for east, north in detour.waypoints[1:-1]:
+                    out.append(_detour_item(template, *frame.to_global(east, north)))
+                    route_m.append((east, north))
+                repaired.append(item.seq)
+            route_m.append(b)
+            previous = target
+            if item.command != Command.NAV_RETURN_TO_LAUNCH:
+                previous_item = item
+        new_seq[item.seq] = len(out)
+        out.append(item)
+    check_path(route_m, fence_m, margin_m)
+    renumbered = tuple(_renumber(i, seq, new_seq) for seq, i in enumerate(out))
+    return Repair(renumbered, tuple(repaired), len(out) - len(items))
+
+
+def _detour_item(template: MissionItemRecord, lat: float, lon: float) -> MissionItemRecord:
+    frame = template.frame if template.command == Command.NAV_WAYPOINT else 6  # GLOBAL_RELATIVE_ALT_INT
+    return MissionItemRecord(
+        seq=0, frame=frame, command=int(Command.NAV_WAYPOINT), current=0, autocontinue=1,
+        param1=0.0, param2=0.0, param3=0.0, param4=float("nan"),
+        x=deg_to_e7(lat), y=deg_to_e7(lon), z=template.z, mission_type=int(MissionType.MISSION),
+    )  # fmt: skip
+
+
+def _renumber(item: MissionItemRecord, seq: int, new_seq: dict[int, int]) -> MissionItemRecord:
+    if item.command == _DO_JUMP and int(item.param1) in new_seq:
+        return replace(item, seq=seq, param1=float(new_seq[int(item.param1)]))
+    return replace(item, seq=seq)

@@ -1,0 +1,77 @@
+"""`companion run`: the service beside the flight controller.
+
+It polls the vehicle's fence and mission every `poll_s` (the full lists, compared item by item: the dialect
+of pymavlink 2.4.50 lacks MISSION_CURRENT's plan ids, and counts alone miss a moved vertex), and when
+either changed it repairs the mission against the fence and uploads and verifies the repaired one. Every
+decision is logged with its reason. A round that fails on the link is retried; one that cannot be repaired
+waits for the next change. It stops cleanly when `stop` is set (SIGINT / SIGTERM in the CLI).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections.abc import Callable
+
+from companion.errors import CompanionError, NoPath
+from companion.session import VehicleSession
+from companion.uploader import first_difference
+from companion.workflow import PlanOptions, read_context, repair_live
+from missions.records import MissionItemRecord, MissionType
+
+Log = Callable[[str], None]
+
+
+def _changed(old: list[MissionItemRecord] | None, new: list[MissionItemRecord], autopilot: str) -> bool:
+    return old is None or first_difference(old, new, autopilot=autopilot) is not None
+
+
+async def _sleep_until(stop: asyncio.Event, seconds: float) -> None:
+    with contextlib.suppress(TimeoutError):
+        await asyncio.wait_for(stop.wait(), seconds)
+
+
+async def run_service(
+    vehicle: VehicleSession,
+    *,
+    options: PlanOptions,
+    stop: asyncio.Event,
+    poll_s: float = 1.0,
+    log: Log,
+) -> dict:
+    """Watch and repair until `stop` is set; returns counts of what it did."""
+    seen_fence: list[MissionItemRecord] | None = None
+    seen_mission: list[MissionItemRecord] | None = None
+    counts = {"rounds": 0, "repairs": 0, "uploads": 0, "errors": 0}
+    log(f"watching the fence and mission every {poll_s:g} s (Ctrl-C to stop)")
+    while not stop.is_set():
+        try:
+            fence = await vehicle.download(MissionType.FENCE)
+            mission = await vehicle.download(MissionType.MISSION)
+            fence_changed = _changed(seen_fence, fence, vehicle.autopilot)
+            mission_changed = _changed(seen_mission, mission, vehicle.autopilot)
+            if fence_changed or mission_changed:
+                why = " and ".join(
+                    n for n, c in (("fence", fence_changed), ("mission", mission_changed)) if c
+                )
+                log(f"{why} {'read' if seen_fence is None else 'changed'}: {len(fence)} fence items, "
+                    f"{len(mission)} mission items; checking every leg")  # fmt: skip
+                counts["rounds"] += 1
+                context = await read_context(vehicle, options)
+                result = await repair_live(vehicle, options=options, items=mission, context=context)
+                if result["uploaded"]:
+                    counts["repairs"] += 1
+                    counts["uploads"] += 1
+                    mission = await vehicle.download(MissionType.MISSION)
+                seen_fence, seen_mission = fence, mission
+        except NoPath as exc:
+            counts["errors"] += 1
+            log(f"cannot repair the mission: {exc}; waiting for the next change")
+            seen_fence, seen_mission = fence, mission
+        except CompanionError as exc:
+            counts["errors"] += 1
+            log(f"this round failed, will retry: {exc}")
+            seen_fence = seen_mission = None
+        await _sleep_until(stop, poll_s)
+    log("stopped")
+    return counts

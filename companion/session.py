@@ -1,0 +1,149 @@
+"""One live vehicle connection: pymavlink for the reads, mavsdk for the mission protocol, set up together.
+
+With only `--connect`, mavsdk owns the link and forwards to an internal loopback port that pymavlink
+listens on; with `--mavlink` too, pymavlink has its own endpoint.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import missions
+from companion.errors import ConnectionTimeout
+from companion.link import MavlinkLink, Position, VehicleState, mavlink
+from companion.uploader import MavsdkUploader, upload_verified
+from companion.urls import Endpoint
+from missions.records import MissionItemRecord, MissionType
+
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True, slots=True)
+class LinkOptions:
+    """How to reach the vehicle (`--connect`, `--mavlink`, `--timeout`)."""
+
+    connect: Endpoint
+    mavlink: Endpoint | None = None
+    timeout_s: float = 10.0
+
+
+async def _first_failure(*aws: object) -> None:
+    """Await all; on the first failure cancel the rest and raise it."""
+    tasks = [asyncio.ensure_future(a) for a in aws]
+    try:
+        await asyncio.gather(*tasks)
+    finally:
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+
+
+class VehicleSession:
+    """`async with VehicleSession(options) as vehicle:` connected to the autopilot on both halves."""
+
+    def __init__(self, options: LinkOptions, *, log: Log) -> None:
+        self.options = options
+        self.log = log
+        self.link: MavlinkLink | None = None
+        self.uploader: MavsdkUploader | None = None
+
+    async def __aenter__(self) -> VehicleSession:
+        try:
+            await self._open()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        self.close()
+
+    async def _open(self) -> None:
+        opts = self.options
+        url = opts.connect.mavsdk_url
+        if opts.mavlink is None:
+            self.link = MavlinkLink("udpin:127.0.0.1:0", url=url)
+            self.link.open()
+            forward = self.link.local_port
+        else:
+            self.link = MavlinkLink(
+                opts.mavlink.pymavlink_device, baud=opts.mavlink.baud or 115200, url=opts.mavlink.mavsdk_url
+            )
+            self.link.open()
+            forward = None
+        self.uploader = MavsdkUploader(url, forward_port=forward, progress=self.log)
+        await self.uploader.open()
+        self.log(f"waiting for the autopilot on {url} (up to {opts.timeout_s:g} s)")
+        await _first_failure(
+            self.link.wait_heartbeat(opts.timeout_s), self.uploader.wait_connected(opts.timeout_s)
+        )
+        state = self.link.state
+        self.log(f"connected: system {state.system_id}, autopilot {state.autopilot}")
+
+    def close(self) -> None:
+        """Close both halves; idempotent."""
+        if self.uploader is not None:
+            self.uploader.close()
+            self.uploader = None
+        if self.link is not None:
+            self.link.close()
+            self.link = None
+
+    @property
+    def state(self) -> VehicleState:
+        return self.link.state
+
+    @property
+    def autopilot(self) -> str:
+        """ "px4" or "ardupilot" (the mission flavour; anything else is treated like PX4)."""
+        return "ardupilot" if self.link.state.autopilot == "ardupilot" else "px4"
+
+    async def position(self) -> Position:
+        """The vehicle's position (GLOBAL_POSITION_INT)."""
+        state = await self.link.wait_until(
+            lambda s: s.position is not None, self.options.timeout_s, "GLOBAL_POSITION_INT"
+        )
+        return state.position
+
+    async def home(self) -> Position:
+        """The home position (HOME_POSITION; asked for once when it is not streamed)."""
+        if self.link.state.home is None:
+            try:
+                await self.link.wait_until(lambda s: s.home is not None, 1.5, "HOME_POSITION")
+            except ConnectionTimeout:
+                try:
+                    await self.link.request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+                except Exception as exc:  # a refusal just means: keep waiting for the stream
+                    self.log(f"HOME_POSITION request not accepted ({exc}); waiting for the stream")
+        state = await self.link.wait_until(
+            lambda s: s.home is not None, self.options.timeout_s, "HOME_POSITION"
+        )
+        return state.home
+
+    async def download(self, mission_type: MissionType) -> list[MissionItemRecord]:
+        """One list from the vehicle (mission, fence or rally)."""
+        return await self.uploader.download(mission_type)
+
+    async def fence(self) -> tuple[list[MissionItemRecord], missions.Fence]:
+        """The vehicle's geofence as records and as the model."""
+        items = await self.download(MissionType.FENCE)
+        return items, missions.items_to_fence(items)
+
+    async def upload(self, mission_type: MissionType, items: Sequence[MissionItemRecord]) -> list:
+        """Upload, read back and verify; returns the read-back."""
+        return await upload_verified(
+            self.uploader,
+            mission_type,
+            items,
+            autopilot=self.autopilot,
+            timeout_s=self.options.timeout_s,
+            log=self.log,
+        )
+
+    async def start_mission(self) -> None:
+        """Arm and start the mission (only ever called for an explicit `--start` or the demo)."""
+        self.log("arming and starting the mission (--start)")
+        await self.link.arm()
+        await self.link.start_mission()

@@ -1,0 +1,338 @@
+"""What each command does, as functions over a `VehicleSession` (live) or a scenario file (offline).
+
+Each returns a summary dict (the `--json` object); the CLI only parses arguments and prints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import missions
+from companion.checks import check_path
+from companion.errors import InputError, UsageError
+from companion.link import Position
+from companion.planning import (
+    DEFAULT_MARGIN_M,
+    RoutePlan,
+    configuration_space,
+    item_target,
+    local_fence,
+    plan_route,
+    repair_items,
+)
+from companion.session import VehicleSession
+from missions.records import MissionItemRecord, MissionType
+
+OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson", ".svg")
+DOCUMENT_SUFFIXES = (".plan", ".waypoints", ".geojson")
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True, slots=True)
+class PlanOptions:
+    """The planning flags shared by plan, route, repair and run."""
+
+    margin_m: float | None = None
+    method: str = "iesovg"
+    obstacles: tuple[str, ...] = ()
+    altitude_m: float = 30.0
+    final_action: str | None = None
+    outputs: tuple[str, ...] = ()
+
+
+def check_outputs(paths: Sequence[str], suffixes: Sequence[str] = OUTPUT_SUFFIXES) -> None:
+    """`UsageError` for an output whose extension we cannot write (before any work is done)."""
+    for path in paths:
+        if Path(path).suffix.lower() not in suffixes:
+            raise UsageError(f"cannot write {path!r}: the extension must be one of {', '.join(suffixes)}")
+
+
+def load_document(path: str) -> missions.PlanDocument:
+    """`missions.load_document`, any failure as `InputError` naming the file."""
+    try:
+        return missions.load_document(path)
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from exc
+    except (missions.MissionsError, ValueError) as exc:
+        raise InputError(path, str(exc)) from exc
+
+
+def load_scenario(path: str) -> missions.Scenario:
+    """`missions.load_scenario`, any failure as `InputError` naming the file."""
+    try:
+        return missions.load_scenario(path)
+    except OSError as exc:
+        raise InputError(path, exc.strerror or str(exc)) from exc
+    except (missions.MissionsError, ValueError) as exc:
+        raise InputError(path, str(exc)) from exc
+
+
+def load_obstacles(paths: Sequence[str]) -> tuple:
+    """Extra no-fly polygons from files (GeoJSON, YAML scenario, .plan): their exclusion zones."""
+    polygons: list = []
+    for path in paths:
+        if Path(path).suffix.lower() in (".yaml", ".yml"):
+            scenario = load_scenario(path)
+            fence, polygons = scenario.fence, [*polygons, *scenario.obstacles]
+        else:
+            fence = load_document(path).fence
+        if fence.exclusion_circles:
+            polygons.extend(_circle_polygon(c) for c in fence.exclusion_circles)
+        polygons.extend(fence.exclusion_polygons)
+    return tuple(polygons)
+
+
+def _circle_polygon(circle: missions.Circle) -> tuple[tuple[float, float], ...]:
+    """A circumscribing polygon (lat, lon) for an exclusion circle given as an extra obstacle."""
+    frame = missions.LocalFrame(circle.latitude_deg, circle.longitude_deg)
+    fence_m = missions.fence_to_local(missions.Fence(exclusion_circles=(circle,)), frame)
+    return tuple(frame.to_global(e, n) for e, n in fence_m.exclusions[0].exterior.coords[:-1])
+
+
+def write_outputs(
+    paths: Sequence[str], route: RoutePlan, fence: missions.Fence, *, title: str, log: Log
+) -> list[str]:
+    """Write the mission (and fence) by extension; .svg is the picture."""
+    for path in paths:
+        if Path(path).suffix.lower() == ".svg":
+            svg = missions.render_svg(
+                fence=route.local_fence,
+                path_m=route.path_m,
+                start_m=route.path_m[0],
+                goal_m=route.path_m[-1],
+                margin_m=route.margin_m,
+                title=title,
+            )
+            Path(path).write_text(svg, encoding="utf-8")
+        else:
+            missions.save_document(path, missions.PlanDocument(mission=route.mission, fence=fence, rally=()))
+        log(f"wrote {path}")
+    return list(paths)
+
+
+def route_summary(route: RoutePlan, *, uploaded: bool, verified: bool, items: int) -> dict:
+    """The `--json` object for a planned route."""
+    plan = route.plan
+    return {
+        "length_m": round(float(plan.length), 3),
+        "waypoints": route.waypoints,
+        "method": plan.method,
+        "plan_ms": round(route.plan_ms, 3),
+        "uploaded": uploaded,
+        "verified": verified,
+        "items": items,
+        "margin_m": route.margin_m,
+        "clearance_m": round(route.clearance_m, 3),
+        "obstacles_used": plan.obstacles_used,
+        "obstacles_total": plan.obstacles_total,
+        "rho": plan.rho,
+        "iterations": plan.iterations,
+        "optimal": plan.optimal,
+    }
+
+
+# offline -------------------------------------------------------------------------------------------------
+def plan_offline(
+    scenario_path: str, *, goal: tuple[float, float] | None, options: PlanOptions, log: Log
+) -> dict:
+    """`companion plan`: scenario file -> route -> mission files."""
+    check_outputs(options.outputs)
+    scenario = load_scenario(scenario_path)
+    home = scenario.home
+    frame = missions.LocalFrame(home.latitude_deg, home.longitude_deg, home.altitude_m or 0.0)
+    start = scenario.start or (home.latitude_deg, home.longitude_deg)
+    margin = scenario.margin_m if options.margin_m is None else options.margin_m
+    extra = (*scenario.obstacles, *load_obstacles(options.obstacles))
+    route = plan_route(
+        scenario.fence,
+        frame,
+        start,
+        goal or scenario.goal,
+        home=home,
+        margin_m=margin,
+        method=options.method,
+        extra_obstacles=extra,
+        cruise_altitude_m=scenario.cruise_altitude_m,
+        takeoff=scenario.vehicle_type == "copter",
+        final_action=options.final_action,
+        source=scenario_path,
+    )
+    write_outputs(options.outputs, route, scenario.fence, title=scenario.name, log=log)
+    items = len(missions.mission_to_items(route.mission, autopilot="px4"))
+    return {
+        **route_summary(route, uploaded=False, verified=False, items=items),
+        "outputs": list(options.outputs),
+    }
+
+
+# live ----------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class LiveContext:
+    """What planning needs from the vehicle: home, position, its fence, the local frame at home."""
+
+    home: Position
+    home_waypoint: missions.Waypoint
+    position: Position
+    fence: missions.Fence
+    frame: missions.LocalFrame
+    extra_obstacles: tuple
+    fence_m: object
+
+
+async def read_context(vehicle: VehicleSession, options: PlanOptions) -> LiveContext:
+    """Read home, position and the fence; build the local frame at home and the fence in metres."""
+    home = await vehicle.home()
+    position = await vehicle.position()
+    _items, fence = await vehicle.fence()
+    frame = missions.LocalFrame(home.latitude_deg, home.longitude_deg, home.amsl_altitude_m)
+    extra = load_obstacles(options.obstacles)
+    fence_m = local_fence(fence, frame, extra_obstacles=extra, source="vehicle fence")
+    home_wp = missions.Waypoint(
+        home.latitude_deg, home.longitude_deg, home.amsl_altitude_m, frame=missions.AltitudeFrame.AMSL
+    )
+    return LiveContext(home, home_wp, position, fence, frame, extra, fence_m)
+
+
+async def route_live(
+    vehicle: VehicleSession,
+    goal: tuple[float, float],
+    *,
+    options: PlanOptions,
+    dry_run: bool = False,
+    start: bool = False,
+) -> dict:
+    """`companion route`: vehicle position + fence -> route -> upload -> verify (-> start if asked)."""
+    check_outputs(options.outputs)
+    ctx = await read_context(vehicle, options)
+    margin = DEFAULT_MARGIN_M if options.margin_m is None else options.margin_m
+    route = plan_route(
+        ctx.fence,
+        ctx.frame,
+        (ctx.position.latitude_deg, ctx.position.longitude_deg),
+        goal,
+        home=ctx.home_waypoint,
+        margin_m=margin,
+        method=options.method,
+        cruise_altitude_m=options.altitude_m,
+        takeoff=vehicle.state.on_ground,
+        final_action=options.final_action,
+        fence_m=ctx.fence_m,
+    )
+    items = missions.mission_to_items(route.mission, autopilot=vehicle.autopilot)
+    write_outputs(options.outputs, route, ctx.fence, title="companion route", log=vehicle.log)
+    summary = route_summary(route, uploaded=False, verified=False, items=len(items))
+    if dry_run:
+        vehicle.log("--dry-run: not uploading")
+        return summary
+    await vehicle.upload(MissionType.MISSION, items)
+    summary.update(uploaded=True, verified=True)
+    if start:
+        await vehicle.start_mission()
+    summary["started"] = start
+    return summary
+
+
+async def repair_live(
+    vehicle: VehicleSession,
+    *,
+    options: PlanOptions,
+    dry_run: bool = False,
+    items: list[MissionItemRecord] | None = None,
+    context: LiveContext | None = None,
+) -> dict:
+    """`companion repair`: re-route the legs of the vehicle's mission that are not clear; upload; verify."""
+    check_outputs(options.outputs, DOCUMENT_SUFFIXES)
+    ctx = context or await read_context(vehicle, options)
+    margin = DEFAULT_MARGIN_M if options.margin_m is None else options.margin_m
+    current = items if items is not None else await vehicle.download(MissionType.MISSION)
+    summary = {
+        "items": len(current),
+        "repaired_legs": [],
+        "inserted": 0,
+        "uploaded": False,
+        "verified": False,
+    }
+    if not current:
+        vehicle.log("the vehicle has no mission: nothing to repair")
+        return summary
+    repair = repair_items(
+        current,
+        frame=ctx.frame,
+        fence_m=ctx.fence_m,
+        space=configuration_space(ctx.fence_m, margin, source="vehicle fence"),
+        start=(ctx.position.latitude_deg, ctx.position.longitude_deg),
+        home=(ctx.home.latitude_deg, ctx.home.longitude_deg),
+        margin_m=margin,
+        method=options.method,
+        autopilot=vehicle.autopilot,
+    )
+    summary.update(
+        repaired_legs=list(repair.repaired_before), inserted=repair.inserted, items=len(repair.items)
+    )
+    for path in options.outputs:
+        mission = missions.items_to_mission(list(repair.items), autopilot=vehicle.autopilot)
+        missions.save_document(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
+    if not repair.repaired_before:
+        vehicle.log(f"all {len(current)} mission items clear the fence and zones by {margin:g} m")
+        summary["verified"] = True
+        return summary
+    vehicle.log(
+        f"re-routed the legs into items {list(repair.repaired_before)}: {repair.inserted} waypoints added"
+    )
+    if dry_run:
+        return summary
+    await vehicle.upload(MissionType.MISSION, list(repair.items))
+    summary.update(uploaded=True, verified=True)
+    return summary
+
+
+async def download_live(vehicle: VehicleSession, what: str, path: str) -> dict:
+    """`companion fence|mission download FILE`."""
+    check_outputs([path], DOCUMENT_SUFFIXES)
+    if what == "fence":
+        items, fence = await vehicle.fence()
+        doc = missions.PlanDocument(mission=None, fence=fence, rally=())
+    else:
+        items = await vehicle.download(MissionType.MISSION)
+        mission = missions.items_to_mission(items, autopilot=vehicle.autopilot)
+        doc = missions.PlanDocument(mission=mission, fence=missions.Fence(), rally=())
+    missions.save_document(path, doc)
+    vehicle.log(f"wrote {len(items)} {what} items to {path}")
+    return {"items": len(items), "file": path}
+
+
+async def upload_live(vehicle: VehicleSession, what: str, path: str, *, margin_m: float | None) -> dict:
+    """`companion fence|mission upload FILE`; a mission is first checked against the vehicle's fence."""
+    doc = load_document(path)
+    if what == "fence":
+        records: list[MissionItemRecord] = _records(lambda: missions.fence_to_items(doc.fence), path)
+        kind = MissionType.FENCE
+    else:
+        if doc.mission is None or not doc.mission.items:
+            raise InputError(path, "holds no mission items")
+        records = _records(lambda: missions.mission_to_items(doc.mission, autopilot=vehicle.autopilot), path)
+        kind = MissionType.MISSION
+        await _check_mission(vehicle, records, DEFAULT_MARGIN_M if margin_m is None else margin_m)
+    await vehicle.upload(kind, records)
+    return {"items": len(records), "file": path, "uploaded": True, "verified": True}
+
+
+def _records(build, path: str) -> list[MissionItemRecord]:
+    try:
+        return list(build())
+    except (missions.MissionsError, ValueError) as exc:
+        raise InputError(path, str(exc)) from exc
+
+
+async def _check_mission(vehicle: VehicleSession, records: list[MissionItemRecord], margin_m: float) -> None:
+    """Refuse a mission file whose legs are not clear of the vehicle's fence (naming leg and zone)."""
+    ctx = await read_context(vehicle, PlanOptions())
+    points = [(ctx.position.latitude_deg, ctx.position.longitude_deg)]
+    home_ll = (ctx.home.latitude_deg, ctx.home.longitude_deg)
+    for item in records:
+        target = item_target(item, home=home_ll, autopilot=vehicle.autopilot)
+        if target is not None:
+            points.append(target)
+    check_path([ctx.frame.to_local(*p) for p in points], ctx.fence_m, margin_m)
