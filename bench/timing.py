@@ -1,0 +1,124 @@
+"""Wall-clock timing with the garbage collector held off, medians, and the skip rule for slow sizes."""
+
+from __future__ import annotations
+
+import gc
+import math
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TypeVar
+
+T = TypeVar("T")
+
+LIMIT_S = 120.0
+
+
+def timed(fn: Callable[[], T]) -> tuple[float, T]:
+    """Run fn once; return (seconds, result). GC is collected before and paused during the run."""
+    gc.collect()
+    gc.disable()
+    try:
+        began = time.perf_counter()
+        result = fn()
+        return time.perf_counter() - began, result
+    finally:
+        gc.enable()
+
+
+def median(values: list[float]) -> float | None:
+    return statistics.median(values) if values else None
+
+
+@dataclass(slots=True)
+class Growth:
+    """Per contender, the one-run times seen so far by size; predicts the next size to decide skips.
+
+    The prediction extends the last two sizes' log-log slope (at least linear, at most cubic). A
+    contender is skipped at a size where one run is predicted to pass `limit_s`, or where its `runs`
+    repeats together would pass `total_s` (the budget that keeps a whole set within its time).
+    """
+
+    limit_s: float = LIMIT_S
+    runs: int = 5
+    total_s: float | None = None
+    seen: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+
+    def record(self, name: str, size: float, seconds: float) -> None:
+        self.seen.setdefault(name, []).append((size, seconds))
+
+    def predict(self, name: str, size: float) -> float | None:
+        points = sorted(self.seen.get(name, ()))
+        if not points:
+            return None
+        n1, t1 = points[-1]
+        slope = 2.0
+        if len(points) >= 2:
+            n0, t0 = points[-2]
+            if n1 > n0 and t0 > 0 and t1 > 0:
+                slope = math.log(t1 / t0) / math.log(n1 / n0)
+        slope = min(max(slope, 1.0), 3.0)
+        return t1 * (size / n1) ** slope if size > n1 else t1
+
+    def skip_reason(self, name: str, size: float) -> str | None:
+        """Why `name` should not run at `size`, or None."""
+        guess = self.predict(name, size)
+        if guess is None:
+            return None
+        if guess > self.limit_s:
+            return f"skipped: one run predicted at {guess:.0f} s (> {self.limit_s:.0f} s)"
+        if self.total_s is not None and guess * self.runs > self.total_s:
+            return (
+                f"skipped: {self.runs} runs predicted at {guess * self.runs:.0f} s (> {self.total_s:.0f} s)"
+            )
+        return None
+
+
+@dataclass(slots=True)
+class Outcome:
+    """Times of one call over the runs, its first result (or expected exception), and why it stopped
+    or was skipped."""
+
+    seconds: list[float] = field(default_factory=list)
+    result: object = None
+    note: str | None = None
+
+    @property
+    def median_s(self) -> float | None:
+        return median(self.seconds)
+
+
+def alternate(
+    calls: dict[str, Callable[[], object]],
+    *,
+    runs: int,
+    growth: Growth,
+    size: float,
+    expected: tuple[type[BaseException], ...] = (),
+) -> dict[str, Outcome]:
+    """Run every call `runs` times, rotating the order each round; an `expected` exception is kept as the
+    call's answer (e.g. "no path") and timed like a result."""
+    names = list(calls)
+    outcomes = {name: Outcome(note=growth.skip_reason(name, size)) for name in names}
+    for r in range(runs):
+        k = r % len(names)
+        for name in names[k:] + names[:k]:
+            outcome = outcomes[name]
+            if outcome.note is not None:
+                continue
+            seconds, result = timed(lambda call=calls[name]: _answer(call, expected))
+            outcome.seconds.append(seconds)
+            if r == 0:
+                outcome.result = result
+                growth.record(name, size, seconds)
+                if seconds > growth.limit_s:
+                    outcome.note = f"one run took {seconds:.0f} s: not repeated"
+    return outcomes
+
+
+def _answer(call: Callable[[], object], expected: tuple[type[BaseException], ...]) -> object:
+    try:
+        return call()
+    except expected as exc:
+        return exc

@@ -1,0 +1,86 @@
+"""The benchmark machinery: leg checks, the skip rule, rendering, and a tiny end-to-end run.
+
+Nothing here asserts a time: timings only have to exist and be rendered.
+"""
+
+import importlib.util
+import json
+import xml.etree.ElementTree as ET
+
+import pytest
+
+import planner
+from bench.check import FieldIndex, same_length
+from bench.fields import Field, random_field
+from bench.peers import extremitypathfinder_solver, path_length
+from bench.report import chart_svg, replace_readme_section, table
+from bench.summary import slope
+from bench.timing import Growth, alternate
+
+SQUARE = Field(
+    "one square",
+    (((0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)),),
+    (((-5.0, 5.0), (15.0, 5.0)),),
+    (-5.0, 0.0, 15.0, 10.0),
+)
+
+
+def test_leg_through_an_obstacle_is_blocked_but_grazing_is_not():
+    index = FieldIndex(SQUARE)
+    assert index.blocked_legs([(-5.0, 5.0), (15.0, 5.0)]) == [(0, 0)]
+    assert index.blocked_legs([(-5.0, 5.0), (0.0, 10.0), (10.0, 10.0), (15.0, 5.0)]) == []
+    assert index.blocked_legs([(-5.0, 0.0), (15.0, 0.0)]) == []
+
+
+def test_extremitypathfinder_adapter_goes_round_the_square():
+    waypoints, length = extremitypathfinder_solver().prepare(SQUARE)(*SQUARE.queries[0])
+    expected = 2 * (5.0**2 + 5.0**2) ** 0.5 + 10.0
+    assert same_length(length, expected)
+    assert same_length(path_length(waypoints), expected)
+
+
+def test_growth_skips_a_size_predicted_past_the_limit():
+    growth = Growth(limit_s=10.0, runs=5, total_s=20.0)
+    assert growth.skip_reason("peer", 100) is None
+    growth.record("peer", 100, 1.0)
+    growth.record("peer", 200, 4.0)
+    assert growth.predict("peer", 400) == pytest.approx(16.0)
+    assert "one run predicted" in growth.skip_reason("peer", 400)
+    assert "5 runs predicted" in growth.skip_reason("peer", 250)
+    assert growth.skip_reason("peer", 200) is None
+
+
+def test_alternate_keeps_expected_errors_as_answers():
+    def refuse():
+        raise KeyError("no")
+
+    got = alternate(
+        {"ok": lambda: 1, "refuses": refuse}, runs=3, growth=Growth(), size=1, expected=(KeyError,)
+    )
+    assert got["ok"].result == 1 and len(got["ok"].seconds) == 3
+    assert isinstance(got["refuses"].result, KeyError)
+
+
+def test_rendering():
+    assert table(("a", "b"), [(1, 2)]).splitlines() == ["| a | b |", "|---|---|", "| 1 | 2 |"]
+    svg = chart_svg({"VG": [(15, 0.001), (200, 0.01)], "peer": [(15, 0.1), (200, 20.0)]}, title="t")
+    assert ET.fromstring(svg).tag.endswith("svg")
+    readme = "# x\n\n## Performance\n\nold\n\n## Safety\n\nkeep\n"
+    assert replace_readme_section(readme, "new") == "# x\n\n## Performance\n\nnew\n\n## Safety\n\nkeep\n"
+    assert slope([(100, 1.0), (1000, 10.0)]) == pytest.approx(1.0)
+
+
+@pytest.mark.skipif(not hasattr(planner, "plan"), reason="the planner has not landed yet")
+@pytest.mark.skipif(importlib.util.find_spec("pyvisgraph") is None, reason="needs the bench extra")
+def test_the_tiny_set_runs_end_to_end(tmp_path):
+    from bench.__main__ import main
+
+    assert main(["--set", "tiny", "--out", str(tmp_path)]) == 0
+    figures = json.loads((tmp_path / "summary.json").read_text())
+    assert figures["paper"]["10"]["feasible"]
+    assert all(not entry["mismatches"] for entry in figures["random_race"].values())
+    assert figures["completeness"]["problems"] == []
+    for name in ("paper.md", "peers.md", "machine.md", "summary.md"):
+        assert (tmp_path / name).read_text().startswith("# ")
+    ET.fromstring((tmp_path / "chart.svg").read_text())
+    assert random_field(10) == random_field(10)
