@@ -80,10 +80,34 @@ class Breach:
     zone: str
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class Breaches:
+    """The breach count and each breach; also behaves as the count (int(), ==, len, bool) and iterates."""
+
     count: int
     details: tuple[Breach, ...]
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __int__(self) -> int:
+        return self.count
+
+    def __bool__(self) -> bool:
+        return self.count > 0
+
+    def __iter__(self):
+        return iter(self.details)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, int):
+            return self.count == other
+        if isinstance(other, Breaches):
+            return self.details == other.details
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.details)
 
 
 class _Protocol(asyncio.DatagramProtocol):

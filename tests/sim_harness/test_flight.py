@@ -124,3 +124,13 @@ def test_disarmed_vehicle_does_not_move():
     flight.set_mode(Mode.MISSION)
     flight.advance(100.0)
     assert (flight.east_m, flight.north_m, flight.up_m) == (0.0, 0.0, 0.0)
+
+
+def test_breaches_behave_as_their_count():
+    from sim_harness import Breach, Breaches
+
+    none = Breaches(0, ())
+    one = Breaches(1, (Breach(1.0, 47.0, 8.0, 500.0, "exclusion circle 1"),))
+    assert none == 0 and not none and len(none) == 0
+    assert one == 1 and one and int(one) == 1 and len(one) == 1
+    assert [b.zone for b in one] == ["exclusion circle 1"]
