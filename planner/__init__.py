@@ -2,4 +2,30 @@
 
 Pure geometry: numbers and shapely geometry in, a frozen result out. Nothing here
 imports pymavlink, mavsdk, asyncio, file I/O or the other packages of this project.
+
+``plan(start, goal, obstacles, *, fence=None, margin=0.0, method="iesovg", rho=14.0, rho_step=8.0)``
+plans one query; ``ConfigurationSpace(obstacles, *, fence=None, margin=0.0).plan(start, goal, ...)``
+prepares a map once for many queries. Both return a frozen ``Plan``.
 """
+
+from planner.errors import (
+    InvalidGeometryError,
+    InvalidOptionError,
+    NoPathError,
+    PathCheckError,
+    PlannerError,
+)
+from planner.result import Plan
+from planner.space import METHODS, ConfigurationSpace, plan
+
+__all__ = [
+    "METHODS",
+    "ConfigurationSpace",
+    "InvalidGeometryError",
+    "InvalidOptionError",
+    "NoPathError",
+    "PathCheckError",
+    "Plan",
+    "PlannerError",
+    "plan",
+]

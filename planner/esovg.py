@@ -1,0 +1,113 @@
+r"""ESOVG's equilateral space and the IESOVG rounds, made exact and complete.
+
+Geometry of the equilateral space S(rho) between the start Sp and the target Tp::
+
+                          C1
+                       .-'  '-.
+                    .-'        '-.
+      rho/2 line .-'              '-. rho/2 line
+              .-'                    '-.
+           Sp ) rho/2 - - - - - - - - - -( Tp     base line Sp-Tp
+              '-.                    .-'
+                 '-.              .-'
+                    '-.        .-'
+                       '-.  .-'
+                          C2
+                          |
+                perpendicular bisector of Sp-Tp
+
+From Sp a pair of lines opens at angle ``rho`` (each at rho/2 from the base line) towards the
+perpendicular bisector; the same pair from Tp. The four lines meet the bisector at C1 and C2, at
+(|SpTp| / 2) * tan(rho / 2) from the midpoint, and enclose the rhombus S = Sp C1 Tp C2.
+
+ESOVG plans among the obstacles that touch S only. Certificate: a path that is shortest among a
+subset of the obstacles and meets none of the others is feasible, hence shortest, among all of them
+(the paper's test "the path lies inside S" implies this; "no leg meets an obstacle left out" is
+sharper). IESOVG starts at ``rho`` and, while the certificate fails, adds the obstacles the path hit
+and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, or when a round adds nothing, it plans on
+the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+FULL_MAP_RHO = 180.0
+
+Path = list[np.ndarray]
+
+
+def rhombus(start: np.ndarray, goal: np.ndarray, rho_deg: float) -> Polygon:
+    """The equilateral space S(rho) with vertices Sp, C1, Tp, C2 (see the module docstring)."""
+    mid = (start + goal) / 2.0
+    base = goal - start
+    normal = np.array([-base[1], base[0]]) / 2.0
+    half = normal * math.tan(math.radians(rho_deg) / 2.0)
+    return Polygon([tuple(start), tuple(mid + half), tuple(goal), tuple(mid - half)])
+
+
+def legs_meeting(path: Sequence[np.ndarray], entities: np.ndarray, tree: shapely.STRtree) -> np.ndarray:
+    """Ids of the blocked regions whose interior some leg of ``path`` meets."""
+    legs = shapely.linestrings(np.stack([np.asarray(path[:-1]), np.asarray(path[1:])], axis=1))
+    leg_ids, ent_ids = tree.query(legs, predicate="intersects")
+    if not len(ent_ids):
+        return ent_ids
+    inside = shapely.relate_pattern(legs[leg_ids], entities[ent_ids], "T********")
+    return np.unique(ent_ids[inside])
+
+
+@dataclass(frozen=True, slots=True)
+class Rounds:
+    """The outcome of the ESOVG rounds: the path (None if none exists) and what the last round used."""
+
+    path: Path | None
+    mask: np.ndarray
+    rho: float
+    iterations: int
+    certified: bool
+
+
+def iterate(
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    rho: float,
+    rho_step: float,
+    rounds: int | None,
+    entities: np.ndarray,
+    tree: shapely.STRtree,
+    search: Callable[[np.ndarray], Path | None],
+) -> Rounds:
+    """Run ESOVG rounds (``rounds=1`` is plain ESOVG; ``None`` is IESOVG until certified).
+
+    ``search(mask)`` plans among the blocked regions selected by the boolean ``mask``.
+    """
+    total = len(entities)
+    mask = np.zeros(total, dtype=bool)
+    searched: np.ndarray | None = None
+    k = 0
+    while True:
+        k += 1
+        if rho < FULL_MAP_RHO:
+            mask[tree.query(rhombus(start, goal, rho), predicate="intersects")] = True
+        if rho >= FULL_MAP_RHO or (searched is not None and np.array_equal(mask, searched)):
+            mask = np.ones(total, dtype=bool)
+            return Rounds(search(mask), mask, FULL_MAP_RHO, k, True)
+        path = search(mask)
+        if path is None or mask.all():
+            return Rounds(path, mask, rho, k, True)
+        hits = legs_meeting(path, entities, tree)
+        hits = hits[~mask[hits]]
+        if not len(hits):
+            return Rounds(path, mask, rho, k, True)
+        if rounds is not None and k >= rounds:
+            return Rounds(path, mask, rho, k, False)
+        searched = mask.copy()
+        mask[hits] = True
+        rho = min(rho + rho_step, FULL_MAP_RHO)

@@ -1,0 +1,136 @@
+"""Input validation, normalisation to shapely polygons, and configuration-space inflation.
+
+Inflation is conservative. GEOS approximates a round join by chords whose angular step is at most
+1.5 x (pi / 2) / quad_segs (it rounds the segment count of each fillet to the nearest integer), so a
+chord sits at radius * cos(3 pi / (8 quad_segs)) from the corner. Buffering by
+``margin / cos(3 pi / (8 quad_segs))`` therefore gives a polygon that circumscribes every arc and
+contains the true Minkowski sum of the obstacle and a disc of radius ``margin``; the same factor on a
+negative buffer keeps the deflated fence inside the true inner offset.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from planner.errors import InvalidGeometryError, InvalidOptionError
+
+QUAD_SEGS = 8
+CIRCUMSCRIBE = 1.0 / math.cos(3.0 * math.pi / (8.0 * QUAD_SEGS)) * (1.0 + 1e-9)
+
+Point = tuple[float, float]
+
+
+def as_point(value: Any, what: str) -> Point:
+    """A finite (x, y) pair, or InvalidGeometryError naming ``what``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidGeometryError(f"{what} must be an (x, y) pair of numbers, got {value!r}") from exc
+    if arr.shape != (2,):
+        raise InvalidGeometryError(f"{what} must be an (x, y) pair of numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidGeometryError(f"{what} has a non-finite coordinate: {value!r}")
+    return float(arr[0]), float(arr[1])
+
+
+def as_margin(value: Any) -> float:
+    """A finite margin >= 0 in metres."""
+    try:
+        margin = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidGeometryError(f"margin must be a number of metres, got {value!r}") from exc
+    if not math.isfinite(margin) or margin < 0.0:
+        raise InvalidGeometryError(f"margin must be finite and >= 0, got {value!r}")
+    return margin
+
+
+def as_angle(value: Any, what: str, *, upper: float) -> float:
+    """A finite angle in degrees in (0, upper]."""
+    try:
+        angle = float(value)
+    except (TypeError, ValueError) as exc:
+        raise InvalidOptionError(f"{what} must be a number of degrees, got {value!r}") from exc
+    if not math.isfinite(angle) or not 0.0 < angle <= upper:
+        raise InvalidOptionError(f"{what} must be in (0, {upper:g}] degrees, got {value!r}")
+    return angle
+
+
+def _ring_array(ring: Any, what: str) -> np.ndarray:
+    try:
+        arr = np.asarray(ring, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidGeometryError(f"{what}: expected a sequence of (x, y) vertices") from exc
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InvalidGeometryError(f"{what}: expected a sequence of (x, y) vertices, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidGeometryError(f"{what} has a NaN or infinite coordinate")
+    if len(np.unique(arr, axis=0)) < 3:
+        raise InvalidGeometryError(f"{what} has fewer than 3 distinct vertices")
+    return arr
+
+
+def as_polygonal(obj: Any, what: str) -> Polygon | MultiPolygon:
+    """One obstacle or fence as a valid shapely (Multi)Polygon, or InvalidGeometryError saying why.
+
+    Accepts a sequence of (x, y) vertices (open or closed, either winding) or a shapely Polygon /
+    MultiPolygon. Never repairs: a self-intersection is reported with its location.
+    """
+    if isinstance(obj, BaseGeometry):
+        if not isinstance(obj, Polygon | MultiPolygon):
+            raise InvalidGeometryError(f"{what}: expected a polygon, got a {obj.geom_type}")
+        if obj.is_empty:
+            raise InvalidGeometryError(f"{what} is empty")
+        coords = shapely.get_coordinates(obj)
+        if not np.all(np.isfinite(coords)):
+            raise InvalidGeometryError(f"{what} has a NaN or infinite coordinate")
+        geom: Polygon | MultiPolygon = obj
+        for k, part in enumerate(getattr(obj, "geoms", [obj])):
+            label = what if isinstance(obj, Polygon) else f"{what} part {k}"
+            if len(np.unique(shapely.get_coordinates(part.exterior), axis=0)) < 3:
+                raise InvalidGeometryError(f"{label} has fewer than 3 distinct vertices")
+    else:
+        geom = Polygon(_ring_array(obj, what))
+    if not geom.convex_hull.area > 0.0:
+        raise InvalidGeometryError(f"{what} has zero area")
+    if not geom.is_valid:
+        raise InvalidGeometryError(f"{what} is invalid: {shapely.is_valid_reason(geom)}")
+    if not geom.area > 0.0:
+        raise InvalidGeometryError(f"{what} has zero area")
+    return shapely.remove_repeated_points(geom)
+
+
+def as_obstacles(obstacles: Iterable[Any]) -> list[Polygon | MultiPolygon]:
+    """Every obstacle validated; errors name the obstacle by its 0-based index."""
+    if isinstance(obstacles, BaseGeometry):
+        obstacles = list(getattr(obstacles, "geoms", [obstacles]))
+    try:
+        items: Sequence[Any] = list(obstacles)
+    except TypeError as exc:
+        raise InvalidGeometryError("obstacles must be an iterable of polygons") from exc
+    return [as_polygonal(obj, f"obstacle {i}") for i, obj in enumerate(items)]
+
+
+def inflate(geoms: np.ndarray, margin: float) -> np.ndarray:
+    """Each obstacle grown by ``margin`` (conservatively; see the module docstring)."""
+    if margin == 0.0:
+        return geoms
+    return shapely.buffer(geoms, margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+
+
+def deflate(fence: BaseGeometry, margin: float) -> BaseGeometry:
+    """The fence shrunk by ``margin`` (conservatively): the points that keep ``margin`` from its edge."""
+    if margin == 0.0:
+        return fence
+    return shapely.buffer(fence, -margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+
+
+def translate(geoms: Any, offset: np.ndarray) -> Any:
+    """Geometry (or an array of it) shifted by ``-offset``: to the local frame."""
+    return shapely.transform(geoms, lambda coords: coords - offset)

@@ -1,0 +1,107 @@
+"""One search core: A* over a lazily built visibility graph (``heuristic=None`` is Dijkstra).
+
+When a node is settled, its candidate successors are filtered in one vectorised pass — the segment
+must be tangent at both ends (bitangent), the path must stay taut at the node (it may only bend around
+the obstacle corner it touches) — and sorted by their A* key. The heap holds one entry per settled node
+pointing at its next unexamined candidate, so visibility is tested only for the candidates the search
+actually reaches, one segment at a time, in key order. With a consistent heuristic the first visible
+candidate popped for a node fixes that node's distance, so it is settled at once.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+
+import numpy as np
+
+from planner.visibility import Active
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
+    """True where o1 and o2 are not strictly on opposite sides (beyond ``tol``)."""
+    return ~(((o1 > tol) & (o2 < -tol)) | ((o1 < -tol) & (o2 > tol)))
+
+
+def shortest_path(
+    active: Active, start: np.ndarray, goal: np.ndarray, *, heuristic: bool | None = True
+) -> list[np.ndarray] | None:
+    """The shortest collision-free polyline from start to goal among the active geometry, or None."""
+    scene = active.scene
+    nodes = active.nodes
+    n = len(nodes)
+    s_id, g_id = n, n + 1
+    pos = np.concatenate([scene.vertex[nodes], start[None, :], goal[None, :]])
+    prev = scene.prev[nodes]
+    nxt = scene.next[nodes]
+    h = np.hypot(*(pos - goal).T) if heuristic else np.zeros(n + 2)
+    tol = active.tol
+    g = np.full(n + 2, np.inf)
+    parent = np.full(n + 2, -1, dtype=np.intp)
+    settled = np.zeros(n + 2, dtype=bool)
+    heap: list[tuple[float, int, int, int]] = []
+    counter = itertools.count()
+    queues: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def settle(v: int, dist: float, via: int) -> None:
+        settled[v] = True
+        g[v] = dist
+        parent[v] = via
+        a = pos[v]
+        cand = ~settled[:n]
+        rel = pos[:n] - a
+        dist_to = np.hypot(rel[:, 0], rel[:, 1])
+        band = tol * dist_to
+        # tangent at the candidate: its ring neighbours not on opposite sides of the line
+        cand &= _not_opposite(_cross(rel, prev - a), _cross(rel, nxt - a), band)
+        goal_ok = True
+        if v < n:
+            # tangent at v, and taut: the path bends only around v's own corner
+            pa, na = prev[v] - a, nxt[v] - a
+            cand &= _not_opposite(_cross(rel, pa), _cross(rel, na), band)
+            rg = goal - a
+            glen = float(np.hypot(*rg))
+            goal_ok = bool(_not_opposite(_cross(rg, pa), _cross(rg, na), tol * glen))
+            if via >= 0:
+                d_in = a - pos[via]
+                din_len = float(np.hypot(*d_in))
+                side = float(_cross(d_in, pa) + _cross(d_in, na))
+                if abs(side) > tol * din_len * (np.hypot(*pa) + np.hypot(*na)):
+                    turn = _cross(d_in, rel)
+                    cand &= turn * np.sign(side) >= -tol * din_len * dist_to
+                    goal_ok = goal_ok and float(_cross(d_in, rg)) * np.sign(side) >= -tol * din_len * glen
+        cand &= dist_to > 0.0
+        ids = np.flatnonzero(cand)
+        keys = dist + dist_to[ids] + h[ids]
+        if goal_ok:
+            ids = np.append(ids, g_id)
+            keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
+        if not len(ids):
+            return
+        order = np.argsort(keys, kind="stable")
+        queues[v] = (keys[order], ids[order])
+        heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
+
+    settle(s_id, 0.0, -1)
+    while heap:
+        _, _, v, k = heapq.heappop(heap)
+        keys, ids = queues[v]
+        x = int(ids[k])
+        if k + 1 < len(ids):
+            heapq.heappush(heap, (float(keys[k + 1]), next(counter), v, k + 1))
+        if settled[x]:
+            continue
+        if not active.visible(pos[v], pos[x]):
+            continue
+        if x == g_id:
+            parent[x] = v
+            path = [x]
+            while parent[path[-1]] >= 0:
+                path.append(int(parent[path[-1]]))
+            return [pos[i] for i in reversed(path)]
+        settle(x, g[v] + float(np.hypot(*(pos[x] - pos[v]))), v)
+    return None

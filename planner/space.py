@@ -1,0 +1,225 @@
+"""The prepared configuration space and the public query functions."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Point as ShapelyPoint
+
+from planner.check import check_path
+from planner.errors import InvalidOptionError, NoPathError
+from planner.esovg import iterate
+from planner.geometry import (
+    Point,
+    as_angle,
+    as_margin,
+    as_obstacles,
+    as_point,
+    as_polygonal,
+    deflate,
+    inflate,
+    translate,
+)
+from planner.merge import merge
+from planner.result import Plan
+from planner.search import shortest_path
+from planner.visibility import activate, build_scene
+
+METHODS = ("vg", "esovg", "iesovg")
+TOLERANCE = 1e-9  # relative to the extent of the local frame
+
+
+def _object_array(items: list[Any]) -> np.ndarray:
+    arr = np.empty(len(items), dtype=object)
+    arr[:] = items
+    return arr
+
+
+def _local_origin(geoms: np.ndarray) -> np.ndarray:
+    """Per axis, the rounded centre of the map when every coordinate lies within [c/2, 2c] of it, else 0.
+
+    Inside that range x - c is exact (Sterbenz), so the local frame loses no bits and input vertices
+    come back bit for bit; a map far from the origin, e.g. at (5e5, 4e6), is then planned in
+    coordinates near zero, while a map near the origin stays where it is.
+    """
+    if not len(geoms):
+        return np.zeros(2)
+    lo, hi = np.split(shapely.total_bounds(geoms), 2)
+    centre = np.round((lo + hi) / 2.0)
+    exact = (np.abs(lo) >= np.abs(centre) / 2) & (np.abs(hi) <= 2 * np.abs(centre)) & (lo * hi > 0)
+    return np.where(exact, centre, 0.0)
+
+
+def _metres(value: float) -> str:
+    return f"{value:.1f}" if round(value, 1) == value else f"{value:g}"
+
+
+def _method(method: Any) -> str:
+    name = str(getattr(method, "value", method)).lower()
+    if name not in METHODS:
+        raise InvalidOptionError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
+    return name
+
+
+class ConfigurationSpace:
+    """Obstacles and fence inflated by the margin, merged, sealed and indexed once, for many queries.
+
+    Work happens in a local frame centred on the map, so large coordinates such as (5e5, 4e6) plan
+    exactly like coordinates near the origin. Queries never change the prepared object.
+    """
+
+    def __init__(self, obstacles: Iterable[Any], *, fence: Any = None, margin: float = 0.0) -> None:
+        self._margin = as_margin(margin)
+        polys = as_obstacles(obstacles)
+        fence_poly = as_polygonal(fence, "fence") if fence is not None else None
+        everything = polys + ([fence_poly] if fence_poly is not None else [])
+        self._origin = _local_origin(_object_array(everything))
+        self._obstacles = translate(_object_array(polys), self._origin)
+        self._obstacle_tree = shapely.STRtree(self._obstacles)
+        self._inflated = inflate(self._obstacles, self._margin)
+        self._inflated_tree = shapely.STRtree(self._inflated)
+        self._fence = translate(fence_poly, self._origin) if fence_poly is not None else None
+        self._fence_free = deflate(self._fence, self._margin) if self._fence is not None else None
+        blocked = merge(self._inflated, self._fence_free)
+        self._members = blocked.members
+        self._region_members = blocked.region_members
+        self._scene = build_scene(blocked)
+        coords = self._scene.vertex
+        self._extent = float(np.max(np.abs(coords))) if len(coords) else 0.0
+
+    @property
+    def margin(self) -> float:
+        """Clearance in metres kept from every obstacle and the fence edge."""
+        return self._margin
+
+    @property
+    def obstacles_total(self) -> int:
+        """Number of input obstacles."""
+        return len(self._obstacles)
+
+    def _require_free(self, local: np.ndarray, given: Point, what: str) -> None:
+        point = ShapelyPoint(local)
+        where = f"{what} ({given[0]:.1f}, {given[1]:.1f})"
+        after = f" (after {_metres(self._margin)} m margin)" if self._margin > 0 else ""
+        inside = self._inflated_tree.query(point, predicate="within")
+        if len(inside):
+            raise NoPathError(f"{where} is inside obstacle {int(np.min(inside))}{after}")
+        if self._fence_free is not None and not self._fence_free.covers(point):
+            raise NoPathError(f"{where} is outside the fence{after}")
+        sealed = self._scene.tree.query(point, predicate="within")
+        region = self._scene.region
+        if len(sealed) or (region is not None and not region.covers(point)):
+            raise NoPathError(f"{where} is at a point where obstacles touch{after}")
+
+    def _used(self, mask: np.ndarray) -> int:
+        used = set(self._region_members)
+        for k in np.flatnonzero(mask):
+            used.update(self._members[k])
+        return len(used)
+
+    def plan(
+        self,
+        start: Any,
+        goal: Any,
+        *,
+        method: str = "iesovg",
+        rho: float = 14.0,
+        rho_step: float = 8.0,
+    ) -> Plan:
+        """The shortest collision-free path from ``start`` to ``goal``; see ``planner.plan``."""
+        method = _method(method)
+        start_xy = as_point(start, "start")
+        goal_xy = as_point(goal, "goal")
+        rho = as_angle(rho, "rho", upper=180.0)
+        rho_step = as_angle(rho_step, "rho_step", upper=180.0)
+        s = np.asarray(start_xy) - self._origin
+        g = np.asarray(goal_xy) - self._origin
+        self._require_free(s, start_xy, "start")
+        self._require_free(g, goal_xy, "goal")
+        total = self.obstacles_total
+        if start_xy == goal_xy:
+            return Plan((start_xy,), 0.0, method, 1, None if method == "vg" else rho, 0, total, True)
+        extent = max(1.0, self._extent, float(np.max(np.abs(s))), float(np.max(np.abs(g))))
+        tol = TOLERANCE * extent
+        scene = self._scene
+        n_entities = len(scene.entities)
+
+        def search(mask: np.ndarray) -> list[np.ndarray] | None:
+            return shortest_path(activate(scene, np.append(mask, True), tol), s, g)
+
+        if method == "vg":
+            mask = np.ones(n_entities, dtype=bool)
+            path, rounds_rho, iterations, certified = search(mask), None, 1, True
+        else:
+            rounds = iterate(
+                s,
+                g,
+                rho=rho,
+                rho_step=rho_step,
+                rounds=1 if method == "esovg" else None,
+                entities=scene.entities,
+                tree=scene.tree,
+                search=search,
+            )
+            path, mask, rounds_rho = rounds.path, rounds.mask, rounds.rho
+            iterations, certified = rounds.iterations, rounds.certified
+        if path is None:
+            after = f" with a {_metres(self._margin)} m margin" if self._margin > 0 else ""
+            raise NoPathError(
+                f"no collision-free path from start ({start_xy[0]:.1f}, {start_xy[1]:.1f}) "
+                f"to goal ({goal_xy[0]:.1f}, {goal_xy[1]:.1f}){after}"
+            )
+        if not certified:
+            raise NoPathError(
+                f"esovg with rho={rho:g} degrees found a path that meets an obstacle it left out; "
+                "use method='iesovg' for the certified shortest path"
+            )
+        check_path(
+            path,
+            obstacles=self._obstacles,
+            obstacle_tree=self._obstacle_tree,
+            fence=self._fence,
+            margin=self._margin,
+            blocked=scene.entities,
+            blocked_tree=scene.tree,
+            region=scene.region,
+        )
+        local = np.asarray(path)
+        length = float(np.sum(np.hypot(*np.diff(local, axis=0).T)))
+        inner = [(float(x), float(y)) for x, y in local[1:-1] + self._origin]
+        return Plan(
+            waypoints=(start_xy, *inner, goal_xy),
+            length=length,
+            method=method,
+            iterations=iterations,
+            rho=rounds_rho,
+            obstacles_used=self._used(mask),
+            obstacles_total=total,
+            optimal=certified,
+        )
+
+
+def plan(
+    start: Any,
+    goal: Any,
+    obstacles: Iterable[Any],
+    *,
+    fence: Any = None,
+    margin: float = 0.0,
+    method: str = "iesovg",
+    rho: float = 14.0,
+    rho_step: float = 8.0,
+) -> Plan:
+    """Shortest collision-free path from ``start`` to ``goal`` among ``obstacles`` inside ``fence``.
+
+    ``method`` is ``"vg"`` (full visibility graph), ``"esovg"`` (one pass over the obstacles touching
+    the equilateral space of opening angle ``rho`` degrees; raises NoPathError if its path would meet
+    an obstacle it left out) or ``"iesovg"`` (widening ``rho`` by ``rho_step`` until certified, with a
+    full-map fallback). ``margin`` is the clearance in metres from obstacles and the fence edge.
+    Raises InvalidGeometryError for bad input and NoPathError when no path exists.
+    """
+    space = ConfigurationSpace(obstacles, fence=fence, margin=margin)
+    return space.plan(start, goal, method=method, rho=rho, rho_step=rho_step)
