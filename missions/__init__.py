@@ -12,6 +12,7 @@ from .convert import (
     rally_to_items,
 )
 from .errors import MissionFormatError, MissionsError, MissionValidationError
+from .files import example_path, load_document, load_scenario, save_document, save_scenario
 from .frame import LocalFrame
 from .geometry import CIRCLE_ERROR_M, LocalFence, circle_polygon, circle_sides, fence_to_local
 from .model import (
@@ -67,12 +68,17 @@ __all__ = [
     "circle_sides",
     "deg_to_e7",
     "e7_to_deg",
+    "example_path",
     "fence_to_items",
     "fence_to_local",
     "items_to_fence",
     "items_to_mission",
     "items_to_rally",
+    "load_document",
+    "load_scenario",
     "mission_to_items",
     "path_to_mission",
     "rally_to_items",
+    "save_document",
+    "save_scenario",
 ]

@@ -261,7 +261,7 @@ def items_to_mission(items: Iterable[MissionItemRecord], *, autopilot: Autopilot
 
 
 def _fence_row(command: Command, param1: float, lat: float, lon: float) -> ItemRow:
-    return ItemRow(Frame.GLOBAL_INT, command, param1, 0.0, 0.0, 0.0, lat, lon, 0.0)
+    return ItemRow(Frame.GLOBAL_INT, command, param1, 0.0, 0.0, 0.0, lat, lon, 0.0, autocontinue=False)
 
 
 def fence_to_rows(fence: Fence) -> list[ItemRow]:
@@ -382,6 +382,7 @@ def rally_to_rows(points: Iterable[RallyPoint]) -> list[ItemRow]:
             p.latitude_deg,
             p.longitude_deg,
             p.altitude_m,
+            autocontinue=False,
         )
         for p in points
     ]

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 from typing import TypeVar
 
-from shapely.geometry import LinearRing, Polygon
+from shapely.geometry import LinearRing, MultiPoint
 
 from .errors import MissionValidationError
 from .records import Command
@@ -78,7 +78,7 @@ def check_position(latitude_deg: float, longitude_deg: float, what: str) -> LatL
         lat, lon = float(latitude_deg), float(longitude_deg)
     except (TypeError, ValueError):
         raise MissionValidationError(
-            f"{what}: position {latitude_deg!r}, {longitude_deg!r} is not numeric"
+            f"position {latitude_deg!r}, {longitude_deg!r} is not numeric", item=what
         ) from None
     if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
         raise MissionValidationError(f"latitude {lat!r} out of range [-90, 90]", item=what)
@@ -99,17 +99,27 @@ def check_polygon(vertices: Iterable[Sequence[float]], what: str) -> LatLonPolyg
     if len(points) < 3:
         raise MissionValidationError(f"{len(points)} vertices, a polygon needs at least 3", item=what)
     ring = LinearRing([(lon, lat) for lat, lon in points])
-    if Polygon(ring).area == 0.0:
+    if MultiPoint(points).convex_hull.area == 0.0:
         raise MissionValidationError("the polygon has no area", item=what)
     if not ring.is_simple:
         raise MissionValidationError("the polygon intersects itself", item=what)
     return tuple(points)
 
 
+def as_float(value: object, what: str) -> float:
+    """`value` as a float, or a `MissionValidationError` naming `what`."""
+    if isinstance(value, bool):
+        raise MissionValidationError(f"{value!r} is not a number", item=what)
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise MissionValidationError(f"{value!r} is not a number", item=what) from None
+
+
 def _check_optional_number(value: float | None, what: str) -> float | None:
     if value is None:
         return None
-    number = float(value)
+    number = as_float(value, what)
     if not math.isfinite(number):
         raise MissionValidationError(f"{value!r} is not finite (use None for unset)", item=what)
     return number
@@ -173,7 +183,7 @@ class Waypoint:
         params = tuple(self.params)
         if len(params) != 4:
             raise MissionValidationError(
-                f"{what}: params must be 4 values (param1..param4), got {len(params)}"
+                f"params must be 4 values (param1..param4), got {len(params)}", item=what
             )
         params = tuple(_check_optional_number(p, f"{what} param{i}") for i, p in enumerate(params, 1))
         radius = _check_optional_number(self.acceptance_radius_m, f"{what} acceptance_radius_m")
@@ -209,11 +219,13 @@ class Mission:
         object.__setattr__(self, "items", tuple(self.items))
         for index, item in enumerate(self.items):
             if not isinstance(item, Waypoint):
-                raise MissionValidationError(f"mission item {index}: expected a Waypoint, got {item!r}")
+                raise MissionValidationError(
+                    f"expected a Waypoint, got {item!r}", item=f"mission item {index}"
+                )
         if self.home is not None:
             if not isinstance(self.home, Waypoint) or self.home.position is None:
                 raise MissionValidationError(
-                    f"mission home: expected a Waypoint with a position, got {self.home!r}"
+                    f"expected a Waypoint with a position, got {self.home!r}", item="mission home"
                 )
             if self.home.frame != AltitudeFrame.AMSL:
                 object.__setattr__(self, "home", dataclasses.replace(self.home, frame=AltitudeFrame.AMSL))
@@ -233,9 +245,9 @@ class Circle:
 
     def __post_init__(self) -> None:
         lat, lon = check_position(self.latitude_deg, self.longitude_deg, "circle")
-        radius = float(self.radius_m)
+        radius = as_float(self.radius_m, "circle radius_m")
         if not (math.isfinite(radius) and radius > 0):
-            raise MissionValidationError(f"circle: radius {self.radius_m!r} must be > 0")
+            raise MissionValidationError(f"radius {self.radius_m!r} must be > 0", item="circle")
         object.__setattr__(self, "latitude_deg", lat)
         object.__setattr__(self, "longitude_deg", lon)
         object.__setattr__(self, "radius_m", radius)
@@ -249,7 +261,7 @@ def _circles(value: Iterable[Circle], what: str) -> tuple[Circle, ...]:
     circles = tuple(value)
     for index, circle in enumerate(circles, start=1):
         if not isinstance(circle, Circle):
-            raise MissionValidationError(f"{what} {index}: expected a Circle, got {circle!r}")
+            raise MissionValidationError(f"expected a Circle, got {circle!r}", item=f"{what} {index}")
     return circles
 
 
@@ -282,7 +294,7 @@ class Fence:
         if self.return_point is not None:
             point = tuple(self.return_point)
             if len(point) != 2:
-                raise MissionValidationError(f"fence return point: expected (lat, lon), got {point!r}")
+                raise MissionValidationError(f"expected (lat, lon), got {point!r}", item="fence return point")
             object.__setattr__(self, "return_point", check_position(*point, "fence return point"))
 
     @property
@@ -335,22 +347,22 @@ class Scenario:
     def __post_init__(self) -> None:
         if not isinstance(self.home, Waypoint) or self.home.position is None:
             raise MissionValidationError(
-                f"scenario home: expected a Waypoint with a position, got {self.home!r}"
+                f"expected a Waypoint with a position, got {self.home!r}", item="scenario home"
             )
         if self.start is not None:
             object.__setattr__(self, "start", check_position(*tuple(self.start), "scenario start"))
         object.__setattr__(self, "goal", check_position(*tuple(self.goal), "scenario goal"))
         if not isinstance(self.fence, Fence):
-            raise MissionValidationError(f"scenario fence: expected a Fence, got {self.fence!r}")
+            raise MissionValidationError(f"expected a Fence, got {self.fence!r}", item="scenario fence")
         object.__setattr__(self, "obstacles", _polygons(self.obstacles, "scenario obstacle"))
-        margin = float(self.margin_m)
+        margin = as_float(self.margin_m, "scenario margin_m")
         if not (math.isfinite(margin) and margin >= 0):
-            raise MissionValidationError(f"scenario margin_m: {self.margin_m!r} must be >= 0")
+            raise MissionValidationError(f"{self.margin_m!r} must be >= 0", item="scenario margin_m")
         object.__setattr__(self, "margin_m", margin)
-        cruise = float(self.cruise_altitude_m)
+        cruise = as_float(self.cruise_altitude_m, "scenario cruise_altitude_m")
         if not (math.isfinite(cruise) and cruise > 0):
             raise MissionValidationError(
-                f"scenario cruise_altitude_m: {self.cruise_altitude_m!r} must be > 0"
+                f"{self.cruise_altitude_m!r} must be > 0", item="scenario cruise_altitude_m"
             )
         object.__setattr__(self, "cruise_altitude_m", cruise)
         object.__setattr__(

@@ -1,0 +1,141 @@
+"""Reading and writing plan files and scenarios, choosing the format by extension or content."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+
+from .errors import MissionFormatError
+from .formats import geojson, qgc_plan, scenario, waypoints
+from .formats._common import PathLike, read_text, write_text
+from .model import AltitudeFrame, Fence, PlanDocument, Scenario, VehicleType
+
+DOCUMENT_EXTENSIONS = {".plan": "plan", ".waypoints": "waypoints", ".txt": "waypoints", ".geojson": "geojson"}
+SCENARIO_EXTENSIONS = (".yaml", ".yml")
+EXAMPLES = ("demo.yaml", "many_zones.yaml", "cup_trap.yaml")
+
+
+def _sniff(text: str, path: PathLike) -> str:
+    """The format of a file's text: by its first line or its JSON root, else by extension."""
+    stripped = text.lstrip()
+    if stripped.startswith(waypoints.HEADER):
+        return "waypoints"
+    if stripped.startswith("{"):
+        try:
+            root = json.loads(stripped)
+        except json.JSONDecodeError:
+            root = None
+        if isinstance(root, dict):
+            if root.get("fileType") == "Plan":
+                return "plan"
+            if root.get("type") in ("FeatureCollection", "Feature"):
+                return "geojson"
+    suffix = Path(path).suffix.lower()
+    if suffix in SCENARIO_EXTENSIONS:
+        return "scenario"
+    if suffix in DOCUMENT_EXTENSIONS:
+        return DOCUMENT_EXTENSIONS[suffix]
+    raise MissionFormatError(
+        str(path),
+        "",
+        "unknown format: expected a QGC .plan, a 'QGC WPL 110' waypoint file, GeoJSON or a YAML scenario",
+    )
+
+
+def _scenario_document(sc: Scenario) -> PlanDocument:
+    fence = sc.fence
+    if sc.obstacles:
+        fence = Fence(
+            fence.inclusion_polygons,
+            fence.exclusion_polygons + sc.obstacles,
+            fence.inclusion_circles,
+            fence.exclusion_circles,
+            fence.return_point,
+        )
+    return PlanDocument(fence=fence, vehicle_type=sc.vehicle_type)
+
+
+def load_document(path: PathLike) -> PlanDocument:
+    """A .plan, .waypoints, GeoJSON file (or a YAML scenario's fence, obstacles as exclusions)."""
+    text = read_text(path)
+    kind = _sniff(text, path)
+    file = str(path)
+    if kind == "plan":
+        return qgc_plan.loads(text, file=file)
+    if kind == "waypoints":
+        return waypoints.loads(text, file=file)
+    if kind == "geojson":
+        return geojson.loads(text, file=file)
+    return _scenario_document(scenario.loads(text, file=file, name=Path(path).stem))
+
+
+def save_document(path: PathLike, doc: PlanDocument) -> None:
+    """Write `doc` in the format of the extension: .plan, .waypoints (one list only) or .geojson."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".plan":
+        qgc_plan.save(path, doc)
+    elif suffix in (".waypoints", ".txt"):
+        waypoints.save(path, doc)
+    elif suffix in (".geojson", ".json"):
+        geojson.save(path, doc)
+    else:
+        raise MissionFormatError(
+            str(path), "", f"unknown extension {suffix!r}: use .plan, .waypoints or .geojson"
+        )
+
+
+def _document_scenario(doc: PlanDocument, file: str, name: str) -> Scenario:
+    """A scenario from a plan file: its fence, home, and its mission's first and last positions."""
+    mission = doc.mission
+    positions = mission.positions() if mission else ()
+    if mission is None or len(positions) < 2:
+        raise MissionFormatError(
+            file, "mission", "needs a mission with at least two positions (start and goal)"
+        )
+    home = mission.home
+    if home is None:
+        raise MissionFormatError(file, "mission", "needs a planned home position")
+    relative = [w.altitude_m for w in mission.items if w.frame == AltitudeFrame.RELATIVE and w.altitude_m]
+    return Scenario(
+        home,
+        positions[0],
+        positions[-1],
+        doc.fence,
+        cruise_altitude_m=max(relative) if relative else 30.0,
+        vehicle_type=doc.vehicle_type or VehicleType.COPTER,
+        name=name,
+    )
+
+
+def load_scenario(path: PathLike) -> Scenario:
+    """A scenario from YAML, GeoJSON (home/start/goal Points) or a plan file (mission start and end)."""
+    text = read_text(path)
+    kind = _sniff(text, path)
+    file, name = str(path), Path(path).stem
+    if kind == "scenario":
+        return scenario.loads(text, file=file, name=name)
+    if kind == "geojson":
+        return geojson.loads_scenario(text, file=file)
+    doc = qgc_plan.loads(text, file=file) if kind == "plan" else waypoints.loads(text, file=file)
+    return _document_scenario(doc, file, name)
+
+
+def save_scenario(path: PathLike, sc: Scenario) -> None:
+    """Write a scenario as YAML (.yaml, .yml) or GeoJSON (.geojson)."""
+    suffix = Path(path).suffix.lower()
+    if suffix in SCENARIO_EXTENSIONS:
+        write_text(path, scenario.dumps(sc))
+    elif suffix in (".geojson", ".json"):
+        write_text(path, geojson.dumps_scenario(sc))
+    else:
+        raise MissionFormatError(str(path), "", f"unknown extension {suffix!r}: use .yaml or .geojson")
+
+
+def example_path(name: str) -> Path:
+    """The path of a shipped example scenario ("demo", "demo.yaml", "many_zones", "cup_trap")."""
+    filename = name if Path(name).suffix else f"{name}.yaml"
+    resource = resources.files("missions") / "examples" / filename
+    if not resource.is_file():
+        raise MissionFormatError(filename, "", f"no such example (available: {', '.join(EXAMPLES)})")
+    return Path(str(resource))

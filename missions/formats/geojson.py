@@ -1,0 +1,354 @@
+"""GeoJSON (RFC 7946) no-fly zones, fences, planned paths and scenarios.
+
+Positions are [longitude, latitude] (an optional third value is an altitude). Each Feature's
+`role` property says what it is:
+
+| geometry | role | becomes |
+|---|---|---|
+| Polygon / MultiPolygon | `exclusion` (default) | exclusion polygon(s); holes are refused |
+| Polygon / MultiPolygon | `inclusion` | inclusion polygon(s); each hole becomes an exclusion polygon |
+| Polygon / MultiPolygon | `obstacle` | a scenario's extra obstacle (a document's exclusion polygon) |
+| Point + `radius_m` | `exclusion` (default) / `inclusion` | a circle |
+| Point | `return` | the fence return point |
+| Point [lon, lat, alt] | `rally` | a rally point (alt relative to home, default 0) |
+| Point [lon, lat, alt] | `home` | the planned home (alt AMSL) |
+| Point | `start`, `goal` | a scenario's start and goal |
+| LineString [[lon, lat, alt], ...] | `mission`, `path` | waypoints there (alt relative to home) |
+
+A scenario's other fields (`name`, `margin_m`, `cruise_altitude_m`, `vehicle_type`) are the
+FeatureCollection's `properties` member. On output exterior rings are counter-clockwise and holes
+clockwise; on input any orientation is accepted. A mission is written as its positions only (a
+LineString), so commands other than waypoints do not survive GeoJSON: use .plan for missions.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from typing import Any
+
+from ..errors import MissionFormatError
+from ..model import (
+    AltitudeFrame,
+    Circle,
+    Fence,
+    LatLon,
+    LatLonPolygon,
+    Mission,
+    PlanDocument,
+    RallyPoint,
+    Scenario,
+    Waypoint,
+    check_polygon,
+)
+from ._common import PathLike, located, mapping, number, read_text, require, sequence, write_text
+
+ROLES = ("exclusion", "inclusion", "obstacle", "return", "rally", "home", "start", "goal", "mission", "path")
+SCENARIO_PROPERTIES = ("name", "margin_m", "cruise_altitude_m", "vehicle_type")
+
+
+# ---------------------------------------------------------------- writing
+
+
+def _signed_area(ring: Sequence[Sequence[float]]) -> float:
+    return sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(ring, [*ring[1:], ring[0]], strict=True)) / 2
+
+
+def _ring(polygon: LatLonPolygon, *, ccw: bool) -> list[list[float]]:
+    ring = [[lon, lat] for lat, lon in polygon]
+    if (_signed_area(ring) > 0) != ccw:
+        ring.reverse()
+    return [*ring, ring[0]]
+
+
+def _feature(geometry: dict[str, Any], **properties: Any) -> dict[str, Any]:
+    return {"type": "Feature", "geometry": geometry, "properties": properties}
+
+
+def _polygon(polygon: LatLonPolygon, role: str) -> dict[str, Any]:
+    return _feature({"type": "Polygon", "coordinates": [_ring(polygon, ccw=True)]}, role=role)
+
+
+def _point(position: LatLon, role: str, altitude_m: float | None = None, **properties: Any) -> dict[str, Any]:
+    coordinates = [position[1], position[0]] + ([] if altitude_m is None else [altitude_m])
+    return _feature({"type": "Point", "coordinates": coordinates}, role=role, **properties)
+
+
+def _fence_features(fence: Fence) -> list[dict[str, Any]]:
+    features = [_polygon(p, "inclusion") for p in fence.inclusion_polygons]
+    features += [_polygon(p, "exclusion") for p in fence.exclusion_polygons]
+    for role, circles in (("inclusion", fence.inclusion_circles), ("exclusion", fence.exclusion_circles)):
+        features += [_point((c.latitude_deg, c.longitude_deg), role, radius_m=c.radius_m) for c in circles]
+    if fence.return_point is not None:
+        features.append(_point(fence.return_point, "return"))
+    return features
+
+
+def _mission_feature(mission: Mission, role: str = "mission") -> dict[str, Any] | None:
+    coordinates = [
+        [w.longitude_deg, w.latitude_deg, w.altitude_m if w.altitude_m is not None else 0.0]
+        for w in mission.items
+        if w.position is not None
+    ]
+    if not coordinates:
+        return None
+    return _feature({"type": "LineString", "coordinates": coordinates}, role=role)
+
+
+def _collection(features: list[dict[str, Any]], properties: dict[str, Any] | None = None) -> str:
+    collection: dict[str, Any] = {"type": "FeatureCollection", "features": features}
+    if properties:
+        collection["properties"] = properties
+    return json.dumps(collection, indent=2, allow_nan=False) + "\n"
+
+
+def dumps(doc: PlanDocument) -> str:
+    """A FeatureCollection of the document's fence, rally points, home and mission path."""
+    features = _fence_features(doc.fence)
+    features += [_point((p.latitude_deg, p.longitude_deg), "rally", p.altitude_m) for p in doc.rally]
+    if doc.mission is not None:
+        if doc.mission.home is not None:
+            features.append(_point(doc.mission.home.position, "home", doc.mission.home.altitude_m))  # type: ignore[arg-type]
+        line = _mission_feature(doc.mission)
+        if line is not None:
+            features.append(line)
+    return _collection(features)
+
+
+def dumps_scenario(scenario: Scenario, *, path: Sequence[LatLon] | None = None) -> str:
+    """A FeatureCollection of a scenario (and a planned path, as a `path` LineString at cruise altitude)."""
+    features = _fence_features(scenario.fence)
+    features += [_polygon(p, "obstacle") for p in scenario.obstacles]
+    features.append(_point(scenario.home.position, "home", scenario.home.altitude_m))  # type: ignore[arg-type]
+    if scenario.start is not None:
+        features.append(_point(scenario.start, "start"))
+    features.append(_point(scenario.goal, "goal"))
+    if path:
+        coordinates = [[lon, lat, scenario.cruise_altitude_m] for lat, lon in path]
+        features.append(_feature({"type": "LineString", "coordinates": coordinates}, role="path"))
+    properties = {
+        "name": scenario.name,
+        "margin_m": scenario.margin_m,
+        "cruise_altitude_m": scenario.cruise_altitude_m,
+        "vehicle_type": scenario.vehicle_type.value,
+    }
+    return _collection(features, properties)
+
+
+# ---------------------------------------------------------------- reading
+
+
+class _Collected:
+    """What the features of a file say, before it becomes a document or a scenario."""
+
+    def __init__(self) -> None:
+        self.polygons: dict[str, list[LatLonPolygon]] = {"inclusion": [], "exclusion": [], "obstacle": []}
+        self.circles: dict[str, list[Circle]] = {"inclusion": [], "exclusion": []}
+        self.points: dict[str, list[tuple[LatLon, float | None]]] = {
+            r: [] for r in ("return", "rally", "home", "start", "goal")
+        }
+        self.lines: list[tuple[list[tuple[LatLon, float | None]], str]] = []
+        self.properties: dict[str, Any] = {}
+
+    def single(self, role: str, file: str | None) -> tuple[LatLon, float | None] | None:
+        points = self.points[role]
+        if len(points) > 1:
+            raise MissionFormatError(
+                file, "features", f"{len(points)} points with role {role!r}, expected at most one"
+            )
+        return points[0] if points else None
+
+    def fence(self, file: str | None, *, obstacles_are_exclusions: bool) -> Fence:
+        exclusions = self.polygons["exclusion"] + (
+            self.polygons["obstacle"] if obstacles_are_exclusions else []
+        )
+        return_point = self.single("return", file)
+        with located(file, "features"):
+            return Fence(
+                inclusion_polygons=tuple(self.polygons["inclusion"]),
+                exclusion_polygons=tuple(exclusions),
+                inclusion_circles=tuple(self.circles["inclusion"]),
+                exclusion_circles=tuple(self.circles["exclusion"]),
+                return_point=return_point[0] if return_point else None,
+            )
+
+
+def _position(value: Any, file: str | None, where: str) -> tuple[LatLon, float | None]:
+    """((lat, lon), altitude or None) of a GeoJSON position [lon, lat(, alt)]."""
+    values = sequence(value, file, where, length=(2, 3))
+    lon, lat = number(values[0], file, f"{where}[0]"), number(values[1], file, f"{where}[1]")
+    if not (-180.0 <= lon <= 180.0 and -90.0 <= lat <= 90.0):
+        raise MissionFormatError(file, where, f"[{lon!r}, {lat!r}] is not [longitude, latitude] on the globe")
+    altitude = number(values[2], file, f"{where}[2]") if len(values) == 3 else None
+    return (lat, lon), altitude
+
+
+def _rings(value: Any, file: str | None, where: str) -> list[LatLonPolygon]:
+    rings = sequence(value, file, where)
+    if not rings:
+        raise MissionFormatError(file, where, "a polygon needs an exterior ring")
+    polygons = []
+    for r, ring in enumerate(rings):
+        ring_where = f"{where}[{r}]"
+        points = [
+            _position(p, file, f"{ring_where}[{i}]")[0]
+            for i, p in enumerate(sequence(ring, file, ring_where))
+        ]
+        if len(points) < 4 or points[0] != points[-1]:
+            raise MissionFormatError(
+                file, ring_where, "a linear ring needs 4 or more positions, the last equal to the first"
+            )
+        with located(file, ring_where):
+            polygons.append(check_polygon(points, ring_where))
+    return polygons
+
+
+def _read_polygons(
+    geometry: dict[str, Any], role: str, collected: _Collected, file: str | None, where: str
+) -> None:
+    coordinates = require(geometry, "coordinates", file, where)
+    where = f"{where}.coordinates"
+    if geometry["type"] == "Polygon":
+        polygons = [_rings(coordinates, file, where)]
+    else:
+        polygons = [
+            _rings(c, file, f"{where}[{i}]") for i, c in enumerate(sequence(coordinates, file, where))
+        ]
+    for rings in polygons:
+        exterior, holes = rings[0], rings[1:]
+        if holes and role != "inclusion":
+            raise MissionFormatError(
+                file, where, f"an {role} polygon with holes: split it into polygons without holes"
+            )
+        collected.polygons[role].append(exterior)
+        collected.polygons["exclusion"].extend(holes)
+
+
+def _read_feature(feature: Any, collected: _Collected, file: str | None, where: str) -> None:
+    feature = mapping(feature, file, where)
+    if feature.get("type") != "Feature":
+        raise MissionFormatError(file, f"{where}.type", f'expected "Feature", got {feature.get("type")!r}')
+    properties = feature.get("properties") or {}
+    properties = mapping(properties, file, f"{where}.properties")
+    geometry = mapping(require(feature, "geometry", file, where), file, f"{where}.geometry")
+    kind = require(geometry, "type", file, f"{where}.geometry")
+    role = properties.get("role", "exclusion" if kind != "LineString" else "path")
+    if role not in ROLES:
+        raise MissionFormatError(
+            file, f"{where}.properties.role", f"unknown role {role!r} (expected one of {', '.join(ROLES)})"
+        )
+    gwhere = f"{where}.geometry"
+    if kind in ("Polygon", "MultiPolygon") and role in ("inclusion", "exclusion", "obstacle"):
+        _read_polygons(geometry, role, collected, file, gwhere)
+    elif kind == "Point" and role in ("inclusion", "exclusion"):
+        position, _ = _position(require(geometry, "coordinates", file, gwhere), file, f"{gwhere}.coordinates")
+        if "radius_m" not in properties:
+            raise MissionFormatError(
+                file, f"{where}.properties", f"an {role} Point needs a radius_m property (a circle)"
+            )
+        radius = number(properties["radius_m"], file, f"{where}.properties.radius_m")
+        with located(file, where):
+            collected.circles[role].append(Circle(*position, radius))
+    elif kind == "Point" and role in collected.points:
+        collected.points[role].append(
+            _position(require(geometry, "coordinates", file, gwhere), file, f"{gwhere}.coordinates")
+        )
+    elif kind == "LineString" and role in ("mission", "path"):
+        coordinates = sequence(require(geometry, "coordinates", file, gwhere), file, f"{gwhere}.coordinates")
+        collected.lines.append(
+            (
+                [_position(p, file, f"{gwhere}.coordinates[{i}]") for i, p in enumerate(coordinates)],
+                f"{gwhere}.coordinates",
+            )
+        )
+    else:
+        raise MissionFormatError(file, gwhere, f"a {kind} cannot have the role {role!r}")
+
+
+def _collect(text: str, file: str | None) -> _Collected:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MissionFormatError(file, f"line {exc.lineno} column {exc.colno}", exc.msg) from None
+    data = mapping(data, file, "")
+    collected = _Collected()
+    if data.get("type") == "Feature":
+        _read_feature(data, collected, file, "")
+    elif data.get("type") == "FeatureCollection":
+        for index, feature in enumerate(sequence(require(data, "features", file, ""), file, "features")):
+            _read_feature(feature, collected, file, f"features[{index}]")
+        collected.properties = mapping(data.get("properties") or {}, file, "properties")
+    else:
+        raise MissionFormatError(
+            file, "type", f"expected a FeatureCollection or a Feature, got {data.get('type')!r}"
+        )
+    return collected
+
+
+def _home(collected: _Collected, file: str | None) -> Waypoint | None:
+    home = collected.single("home", file)
+    if home is None:
+        return None
+    return Waypoint(*home[0], home[1], frame=AltitudeFrame.AMSL)
+
+
+def loads(text: str, *, file: str | None = None) -> PlanDocument:
+    """A document: fence (obstacles count as exclusion polygons), rally points, home and mission path."""
+    collected = _collect(text, file)
+    fence = collected.fence(file, obstacles_are_exclusions=True)
+    rally = []
+    for position, altitude in collected.points["rally"]:
+        rally.append(RallyPoint(*position, altitude or 0.0))
+    if len(collected.lines) > 1:
+        raise MissionFormatError(file, "features", "more than one mission LineString")
+    home = _home(collected, file)
+    mission = None
+    if collected.lines:
+        positions, where = collected.lines[0]
+        items = []
+        for index, (position, altitude) in enumerate(positions):
+            if altitude is None:
+                raise MissionFormatError(
+                    file, f"{where}[{index}]", "a mission position needs an altitude [lon, lat, alt]"
+                )
+            items.append(Waypoint(*position, altitude))
+        mission = Mission(tuple(items), home=home)
+    elif home is not None:
+        mission = Mission((), home=home)
+    return PlanDocument(mission, fence, tuple(rally))
+
+
+def loads_scenario(text: str, *, file: str | None = None) -> Scenario:
+    """A scenario: needs `home` and `goal` Points; `start` (default home) and the collection's properties."""
+    collected = _collect(text, file)
+    home = _home(collected, file)
+    goal = collected.single("goal", file)
+    if home is None or goal is None:
+        raise MissionFormatError(
+            file, "features", "a scenario needs a Point with role 'home' and one with role 'goal'"
+        )
+    start = collected.single("start", file)
+    unknown = set(collected.properties) - set(SCENARIO_PROPERTIES)
+    if unknown:
+        raise MissionFormatError(file, "properties", f"unknown scenario properties {sorted(unknown)}")
+    with located(file, "properties"):
+        return Scenario(
+            home,
+            start[0] if start else None,
+            goal[0],
+            collected.fence(file, obstacles_are_exclusions=False),
+            tuple(collected.polygons["obstacle"]),
+            **collected.properties,
+        )
+
+
+def load(path: PathLike) -> PlanDocument:
+    return loads(read_text(path), file=str(path))
+
+
+def load_scenario(path: PathLike) -> Scenario:
+    return loads_scenario(read_text(path), file=str(path))
+
+
+def save(path: PathLike, doc: PlanDocument) -> None:
+    write_text(path, dumps(doc))

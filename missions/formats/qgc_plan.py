@@ -1,0 +1,272 @@
+"""QGroundControl `.plan` files (JSON): mission items, geoFence and rallyPoints.
+
+Writes what QGC's loader requires: fileType "Plan", version 1, and all three sections — mission
+(version 2, firmwareType, vehicleType, plannedHomePosition [lat, lon, alt AMSL], SimpleItems with
+exactly 7 params, null for unset), geoFence (version 2; every polygon and circle version 1 with an
+explicit `inclusion`; `breachReturn` for the return point) and rallyPoints (version 2). Reads the same,
+including ArduPilot and PX4 files from QGC; complex items (survey, corridor and structure scans) are
+refused with a clear error. Floats are written at full precision.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+from ..convert import ItemRow, home_to_row, row_to_home, row_to_waypoint, waypoint_to_row
+from ..errors import MissionFormatError
+from ..model import Autopilot, Circle, Fence, Mission, PlanDocument, RallyPoint, VehicleType, check_polygon
+from ._common import (
+    PathLike,
+    located,
+    mapping,
+    number,
+    optional_number,
+    read_text,
+    require,
+    sequence,
+    text_frame,
+    write_text,
+)
+
+FIRMWARE_TYPES = {Autopilot.PX4: 12, Autopilot.ARDUPILOT: 3}
+"""MAV_AUTOPILOT of each flavour (0, generic, when the document names none)."""
+
+VEHICLE_TYPES = {VehicleType.COPTER: 2, VehicleType.PLANE: 1, VehicleType.ROVER: 10}
+"""MAV_TYPE written for each vehicle type (0, generic, when the document names none)."""
+
+_READ_VEHICLE_TYPES = {
+    **{t: VehicleType.COPTER for t in (2, 3, 4, 13, 14, 15)},
+    **{t: VehicleType.PLANE for t in (1, 19, 20, 21, 22, 23, 24, 25)},
+    **{t: VehicleType.ROVER for t in (10, 11)},
+}
+
+GROUND_STATION = "iesovg-companion"
+
+
+def _null(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
+def _position(value: Any, file: str | None, where: str, *, length: int | tuple[int, ...] = 2) -> list[float]:
+    items = sequence(value, file, where, length=length)
+    return [number(v, file, f"{where}[{i}]") for i, v in enumerate(items)]
+
+
+# ---------------------------------------------------------------- writing
+
+
+def _simple_item(row: ItemRow, jump_id: int) -> dict[str, Any]:
+    return {
+        "autoContinue": row.autocontinue,
+        "command": int(row.command),
+        "doJumpId": jump_id,
+        "frame": text_frame(row.frame),
+        "params": [*(_null(p) for p in row.params), row.latitude_deg, row.longitude_deg, row.altitude_m],
+        "type": "SimpleItem",
+    }
+
+
+def _mission_section(doc: PlanDocument) -> dict[str, Any]:
+    mission = doc.mission or Mission(())
+    rows = [waypoint_to_row(wp, f"mission item {i}") for i, wp in enumerate(mission.items)]
+    home = home_to_row(mission.home)
+    return {
+        "cruiseSpeed": 15,
+        "firmwareType": FIRMWARE_TYPES.get(doc.autopilot, 0),  # type: ignore[arg-type]
+        "hoverSpeed": 5,
+        "items": [_simple_item(row, i) for i, row in enumerate(rows, start=1)],
+        "plannedHomePosition": [home.latitude_deg, home.longitude_deg, home.altitude_m],
+        "vehicleType": VEHICLE_TYPES.get(doc.vehicle_type, 0),  # type: ignore[arg-type]
+        "version": 2,
+    }
+
+
+def _fence_section(fence: Fence) -> dict[str, Any]:
+    polygons = [
+        {"inclusion": inclusion, "polygon": [[lat, lon] for lat, lon in polygon], "version": 1}
+        for inclusion, group in ((True, fence.inclusion_polygons), (False, fence.exclusion_polygons))
+        for polygon in group
+    ]
+    circles = [
+        {
+            "circle": {"center": [c.latitude_deg, c.longitude_deg], "radius": c.radius_m},
+            "inclusion": inclusion,
+            "version": 1,
+        }
+        for inclusion, group in ((True, fence.inclusion_circles), (False, fence.exclusion_circles))
+        for c in group
+    ]
+    section: dict[str, Any] = {"circles": circles, "polygons": polygons, "version": 2}
+    if fence.return_point is not None:
+        section["breachReturn"] = [*fence.return_point, 0.0]
+    return section
+
+
+def dumps(doc: PlanDocument) -> str:
+    """The .plan JSON of a document (all three sections, always)."""
+    plan = {
+        "fileType": "Plan",
+        "geoFence": _fence_section(doc.fence),
+        "groundStation": GROUND_STATION,
+        "mission": _mission_section(doc),
+        "rallyPoints": {
+            "points": [[p.latitude_deg, p.longitude_deg, p.altitude_m] for p in doc.rally],
+            "version": 2,
+        },
+        "version": 1,
+    }
+    return json.dumps(plan, indent=4, allow_nan=False) + "\n"
+
+
+# ---------------------------------------------------------------- reading
+
+
+def _version(section: dict[str, Any], expected: int, file: str | None, where: str) -> None:
+    version = require(section, "version", file, where)
+    if version != expected or isinstance(version, bool):
+        key = f"{where}.version" if where else "version"
+        raise MissionFormatError(file, key, f"unsupported version {version!r} (expected {expected})")
+
+
+def _read_item(item: Any, file: str | None, where: str) -> ItemRow:
+    item = mapping(item, file, where)
+    kind = require(item, "type", file, where)
+    if kind != "SimpleItem":
+        complex_type = item.get("complexItemType", kind)
+        raise MissionFormatError(
+            file,
+            f"{where}.type",
+            f"{complex_type!r} items are not supported; convert them to waypoints in QGC",
+        )
+    params = sequence(require(item, "params", file, where), file, f"{where}.params", length=7)
+    values = [optional_number(p, file, f"{where}.params[{i}]") for i, p in enumerate(params[:4])]
+    position = [number(p, file, f"{where}.params[{i}]") for i, p in enumerate(params[4:], start=4)]
+    frame = require(item, "frame", file, where)
+    command = require(item, "command", file, where)
+    for key, value in (("frame", frame), ("command", command)):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MissionFormatError(file, f"{where}.{key}", f"expected an integer, got {value!r}")
+    autocontinue = item.get("autoContinue", True)
+    if not isinstance(autocontinue, bool):
+        raise MissionFormatError(
+            file, f"{where}.autoContinue", f"expected true or false, got {autocontinue!r}"
+        )
+    return ItemRow(frame, command, *values, *position, autocontinue)
+
+
+def _read_mission(
+    plan: dict[str, Any], file: str | None
+) -> tuple[Mission | None, Autopilot | None, VehicleType | None]:
+    section = mapping(require(plan, "mission", file, ""), file, "mission")
+    _version(section, 2, file, "mission")
+    home_value = _position(
+        require(section, "plannedHomePosition", file, "mission"),
+        file,
+        "mission.plannedHomePosition",
+        length=3,
+    )
+    home_row = ItemRow(0, 16, 0.0, 0.0, 0.0, 0.0, *home_value)
+    with located(file, "mission.plannedHomePosition"):
+        home = row_to_home(home_row, "mission.plannedHomePosition")
+    items = sequence(require(section, "items", file, "mission"), file, "mission.items")
+    waypoints = []
+    for index, item in enumerate(items):
+        where = f"mission.items[{index}]"
+        row = _read_item(item, file, where)
+        with located(file, where):
+            waypoints.append(row_to_waypoint(row, where))
+    firmware = section.get("firmwareType", 0)
+    autopilot = {v: k for k, v in FIRMWARE_TYPES.items()}.get(firmware)
+    vehicle_type = _READ_VEHICLE_TYPES.get(section.get("vehicleType", 0))
+    mission = Mission(tuple(waypoints), home=home) if waypoints or home else None
+    return mission, autopilot, vehicle_type
+
+
+def _inclusion(entry: dict[str, Any], file: str | None, where: str) -> bool:
+    inclusion = require(entry, "inclusion", file, where)
+    if not isinstance(inclusion, bool):
+        raise MissionFormatError(file, f"{where}.inclusion", f"expected true or false, got {inclusion!r}")
+    return inclusion
+
+
+def _read_fence(plan: dict[str, Any], file: str | None) -> Fence:
+    if "geoFence" not in plan:
+        return Fence()
+    section = mapping(plan["geoFence"], file, "geoFence")
+    _version(section, 2, file, "geoFence")
+    polygons: dict[bool, list] = {True: [], False: []}
+    circles: dict[bool, list] = {True: [], False: []}
+    for index, entry in enumerate(sequence(section.get("polygons", []), file, "geoFence.polygons")):
+        where = f"geoFence.polygons[{index}]"
+        entry = mapping(entry, file, where)
+        _version(entry, 1, file, where)
+        inclusion = _inclusion(entry, file, where)
+        vertices = sequence(require(entry, "polygon", file, where), file, f"{where}.polygon")
+        points = [_position(v, file, f"{where}.polygon[{i}]") for i, v in enumerate(vertices)]
+        with located(file, where):
+            polygons[inclusion].append(check_polygon(points, where))
+    for index, entry in enumerate(sequence(section.get("circles", []), file, "geoFence.circles")):
+        where = f"geoFence.circles[{index}]"
+        entry = mapping(entry, file, where)
+        _version(entry, 1, file, where)
+        inclusion = _inclusion(entry, file, where)
+        circle = mapping(require(entry, "circle", file, where), file, f"{where}.circle")
+        center = _position(require(circle, "center", file, f"{where}.circle"), file, f"{where}.circle.center")
+        radius = number(require(circle, "radius", file, f"{where}.circle"), file, f"{where}.circle.radius")
+        with located(file, where):
+            circles[inclusion].append(Circle(*center, radius))
+    return_point = None
+    if "breachReturn" in section:
+        value = _position(section["breachReturn"], file, "geoFence.breachReturn", length=(2, 3))
+        return_point = (value[0], value[1])
+    with located(file, "geoFence"):
+        return Fence(
+            inclusion_polygons=tuple(polygons[True]),
+            exclusion_polygons=tuple(polygons[False]),
+            inclusion_circles=tuple(circles[True]),
+            exclusion_circles=tuple(circles[False]),
+            return_point=return_point,
+        )
+
+
+def _read_rally(plan: dict[str, Any], file: str | None) -> tuple[RallyPoint, ...]:
+    if "rallyPoints" not in plan:
+        return ()
+    section = mapping(plan["rallyPoints"], file, "rallyPoints")
+    _version(section, 2, file, "rallyPoints")
+    points = []
+    for index, value in enumerate(sequence(section.get("points", []), file, "rallyPoints.points")):
+        where = f"rallyPoints.points[{index}]"
+        with located(file, where):
+            points.append(RallyPoint(*_position(value, file, where, length=3)))
+    return tuple(points)
+
+
+def loads(text: str, *, file: str | None = None) -> PlanDocument:
+    """A document from .plan JSON; errors are `MissionFormatError(file, key path, reason)`."""
+    try:
+        plan = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise MissionFormatError(file, f"line {exc.lineno} column {exc.colno}", exc.msg) from None
+    plan = mapping(plan, file, "")
+    if plan.get("fileType") != "Plan":
+        raise MissionFormatError(file, "fileType", f'expected "Plan", got {plan.get("fileType")!r}')
+    _version(plan, 1, file, "")
+    mission, autopilot, vehicle_type = _read_mission(plan, file)
+    return PlanDocument(
+        mission,
+        _read_fence(plan, file),
+        _read_rally(plan, file),
+        autopilot=autopilot,
+        vehicle_type=vehicle_type,
+    )
+
+
+def load(path: PathLike) -> PlanDocument:
+    return loads(read_text(path), file=str(path))
+
+
+def save(path: PathLike, doc: PlanDocument) -> None:
+    write_text(path, dumps(doc))

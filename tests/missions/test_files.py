@@ -1,0 +1,116 @@
+"""load_document / save_document / load_scenario dispatch, and the shipped examples."""
+
+import math
+
+import pytest
+from shapely.geometry import LineString, Point
+from shapely.ops import unary_union
+
+from missions import (
+    LocalFrame,
+    MissionFormatError,
+    PlanDocument,
+    example_path,
+    fence_to_local,
+    load_document,
+    load_scenario,
+    save_document,
+    save_scenario,
+)
+
+from .scenes import FENCE, MISSION, RALLY
+
+
+def test_documents_by_extension_and_content(tmp_path):
+    doc = PlanDocument(MISSION, FENCE, RALLY, autopilot="ardupilot", vehicle_type="copter")
+    save_document(tmp_path / "a.plan", doc)
+    assert load_document(tmp_path / "a.plan") == doc
+    save_document(tmp_path / "m.waypoints", PlanDocument(mission=MISSION))
+    assert load_document(tmp_path / "m.waypoints").mission == MISSION
+    save_document(tmp_path / "f.geojson", PlanDocument(fence=FENCE, rally=RALLY))
+    assert load_document(tmp_path / "f.geojson") == PlanDocument(fence=FENCE, rally=RALLY)
+    # content wins over a misleading extension
+    (tmp_path / "plan.txt").write_text((tmp_path / "a.plan").read_text())
+    assert load_document(tmp_path / "plan.txt") == doc
+
+
+def test_save_errors_name_the_file(tmp_path):
+    with pytest.raises(MissionFormatError, match=r"x\.kml: unknown extension '\.kml'"):
+        save_document(tmp_path / "x.kml", PlanDocument())
+    with pytest.raises(
+        MissionFormatError, match=r"both\.waypoints: a waypoint file holds one list.*mission and fence"
+    ):
+        save_document(tmp_path / "both.waypoints", PlanDocument(MISSION, FENCE))
+    assert not (tmp_path / "both.waypoints").exists()
+
+
+def test_load_errors_name_the_file(tmp_path):
+    with pytest.raises(MissionFormatError, match=r"missing\.plan: cannot read the file"):
+        load_document(tmp_path / "missing.plan")
+    (tmp_path / "bin.plan").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(MissionFormatError, match="not UTF-8"):
+        load_document(tmp_path / "bin.plan")
+    (tmp_path / "what.dat").write_text("hello")
+    with pytest.raises(MissionFormatError, match="unknown format"):
+        load_document(tmp_path / "what.dat")
+
+
+def test_scenarios_from_every_format(tmp_path):
+    demo = load_scenario(example_path("demo"))
+    save_scenario(tmp_path / "demo.yaml", demo)
+    assert load_scenario(tmp_path / "demo.yaml") == demo
+    save_scenario(tmp_path / "demo.geojson", demo)
+    assert load_scenario(tmp_path / "demo.geojson") == demo
+    save_document(tmp_path / "demo.plan", PlanDocument(MISSION, FENCE, autopilot="px4", vehicle_type="rover"))
+    from_plan = load_scenario(tmp_path / "demo.plan")
+    positions = MISSION.positions()
+    assert (from_plan.start, from_plan.goal) == (positions[0], positions[-1])
+    assert from_plan.fence == FENCE and from_plan.vehicle_type == "rover" and from_plan.name == "demo"
+    assert load_document(example_path("demo.yaml")).fence.exclusion_polygons == demo.fence.exclusion_polygons
+
+
+def test_example_path_lists_the_examples():
+    with pytest.raises(MissionFormatError, match=r"demo\.yaml, many_zones\.yaml, cup_trap\.yaml"):
+        example_path("nope")
+
+
+def _free_space(name):
+    scenario = load_scenario(example_path(name))
+    frame = LocalFrame(*scenario.home.position, scenario.home.altitude_m)
+    local = fence_to_local(scenario.fence, frame, extra_obstacles=scenario.obstacles)
+    blocked = unary_union([zone.buffer(scenario.margin_m) for zone in local.exclusions])
+    free = local.inclusion.buffer(-scenario.margin_m).difference(blocked)
+    start = Point(frame.to_local(*scenario.start_position))
+    goal = Point(frame.to_local(*scenario.goal))
+    return scenario, local, blocked, free, start, goal
+
+
+@pytest.mark.parametrize("name", ["demo", "many_zones", "cup_trap"])
+def test_examples_have_a_path_the_straight_line_cannot_take(name):
+    scenario, _local, blocked, free, start, goal = _free_space(name)
+    assert scenario.name == name and scenario.margin_m == 5.0
+    # a route exists with the margin: start and goal lie in the same connected piece of free space
+    pieces = [p for p in getattr(free, "geoms", [free]) if p.contains(start)]
+    assert len(pieces) == 1 and pieces[0].contains(goal)
+    assert LineString([start, goal]).intersects(blocked)
+
+
+def test_example_shapes():
+    demo, local, *_ = _free_space("demo")
+    assert local.inclusion.convex_hull.area > local.inclusion.area * 1.05  # concave
+    width = max(
+        local.inclusion.bounds[2] - local.inclusion.bounds[0],
+        local.inclusion.bounds[3] - local.inclusion.bounds[1],
+    )
+    assert 600 <= width <= 1000.5
+    assert len(demo.fence.exclusion_polygons) >= 3 and len(demo.fence.exclusion_circles) >= 2
+    assert 25 <= demo.cruise_altitude_m <= 40
+    _many, local, *_ = _free_space("many_zones")
+    assert len(local.exclusions) >= 50
+    cup, local, _, _, start, goal = _free_space("cup_trap")
+    zone = local.exclusions[0]
+    assert not zone.contains(start) and zone.convex_hull.contains(start)  # inside the cup's mouth
+    # the cup opens away from the goal: leaving towards the goal is blocked
+    assert LineString([start, (start.x + 1000, start.y)]).intersects(zone)
+    assert not LineString([start, (start.x - 1000, start.y)]).intersects(zone.buffer(cup.margin_m))
+    assert math.dist((start.x, start.y), (goal.x, goal.y)) > 300
