@@ -39,6 +39,7 @@ from .records import (
     deg_to_e7,
     e7_to_deg,
 )
+from .svg import minimum_clearance_m, render_svg, route_length_m
 
 __all__ = [
     "CIRCLE_ERROR_M",
@@ -76,9 +77,12 @@ __all__ = [
     "items_to_rally",
     "load_document",
     "load_scenario",
+    "minimum_clearance_m",
     "mission_to_items",
     "path_to_mission",
     "rally_to_items",
+    "render_svg",
+    "route_length_m",
     "save_document",
     "save_scenario",
 ]
