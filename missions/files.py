@@ -70,19 +70,43 @@ def load_document(path: PathLike) -> PlanDocument:
     return _scenario_document(scenario.loads(text, file=file, name=Path(path).stem))
 
 
-def save_document(path: PathLike, doc: PlanDocument) -> None:
-    """Write `doc` in the format of the extension: .plan, .waypoints (one list only) or .geojson."""
+def _waypoint_files(path: PathLike, doc: PlanDocument) -> list[tuple[Path, PlanDocument]]:
+    """Where each list of a document goes as waypoint files: the first list present (mission, fence,
+    rally) at `path`, the others beside it as STEM.fence.waypoints / STEM.rally.waypoints."""
+    main = Path(path)
+    lists = [
+        ("mission", PlanDocument(mission=doc.mission) if doc.mission is not None else None),
+        ("fence", PlanDocument(fence=doc.fence) if not doc.fence.is_empty else None),
+        ("rally", PlanDocument(rally=doc.rally) if doc.rally else None),
+    ]
+    present = [(name, part) for name, part in lists if part is not None] or [("fence", PlanDocument())]
+    files = [(main, present[0][1])]
+    files += [(main.with_name(f"{main.stem}.{name}{main.suffix}"), part) for name, part in present[1:]]
+    return files
+
+
+def save_document(path: PathLike, doc: PlanDocument) -> list[Path]:
+    """Write `doc` in the format of the extension (.plan, .waypoints, .geojson); returns the files written.
+
+    A waypoint file holds one list, so a document with a mission and a fence (or rally points) is written
+    as PATH (the mission) plus STEM.fence.waypoints and STEM.rally.waypoints beside it: nothing is dropped.
+    """
     suffix = Path(path).suffix.lower()
     if suffix == ".plan":
         qgc_plan.save(path, doc)
-    elif suffix in (".waypoints", ".txt"):
-        waypoints.save(path, doc)
     elif suffix in (".geojson", ".json"):
         geojson.save(path, doc)
+    elif suffix in (".waypoints", ".txt"):
+        files = _waypoint_files(path, doc)
+        texts = [(target, waypoints.dumps(part)) for target, part in files]  # all checked before any write
+        for target, text in texts:
+            write_text(target, text)
+        return [target for target, _ in texts]
     else:
         raise MissionFormatError(
             str(path), "", f"unknown extension {suffix!r}: use .plan, .waypoints or .geojson"
         )
+    return [Path(path)]
 
 
 def _document_scenario(doc: PlanDocument, file: str, name: str) -> Scenario:

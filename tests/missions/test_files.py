@@ -17,6 +17,7 @@ from missions import (
     save_document,
     save_scenario,
 )
+from missions.formats import waypoints
 
 from .scenes import FENCE, MISSION, RALLY
 
@@ -37,11 +38,19 @@ def test_documents_by_extension_and_content(tmp_path):
 def test_save_errors_name_the_file(tmp_path):
     with pytest.raises(MissionFormatError, match=r"x\.kml: unknown extension '\.kml'"):
         save_document(tmp_path / "x.kml", PlanDocument())
-    with pytest.raises(
-        MissionFormatError, match=r"both\.waypoints: a waypoint file holds one list.*mission and fence"
-    ):
-        save_document(tmp_path / "both.waypoints", PlanDocument(MISSION, FENCE))
-    assert not (tmp_path / "both.waypoints").exists()
+    with pytest.raises(MissionFormatError, match=r"a waypoint file holds one list.*mission and fence"):
+        waypoints.dumps(PlanDocument(MISSION, FENCE))
+
+
+def test_waypoints_documents_keep_every_list(tmp_path):
+    written = save_document(tmp_path / "route.waypoints", PlanDocument(MISSION, FENCE, RALLY))
+    assert [p.name for p in written] == ["route.waypoints", "route.fence.waypoints", "route.rally.waypoints"]
+    assert load_document(written[0]) == PlanDocument(mission=MISSION)
+    assert load_document(written[1]) == PlanDocument(fence=FENCE)
+    assert load_document(written[2]) == PlanDocument(rally=RALLY)
+    assert save_document(tmp_path / "fence.waypoints", PlanDocument(fence=FENCE)) == [
+        tmp_path / "fence.waypoints"
+    ]
 
 
 def test_load_errors_name_the_file(tmp_path):
@@ -114,3 +123,28 @@ def test_example_shapes():
     assert LineString([start, (start.x + 1000, start.y)]).intersects(zone)
     assert not LineString([start, (start.x - 1000, start.y)]).intersects(zone.buffer(cup.margin_m))
     assert math.dist((start.x, start.y), (goal.x, goal.y)) > 300
+
+
+def _shortest_path(name):
+    """An independent visibility-graph shortest path (extremitypathfinder) with the margin inflated."""
+    from extremitypathfinder import PolygonEnvironment
+    from shapely.geometry.polygon import orient
+
+    scenario, local, _blocked, _free, start, goal = _free_space(name)
+    boundary = orient(local.inclusion.buffer(-scenario.margin_m, join_style="mitre"), 1.0)
+    zones = unary_union([z.buffer(scenario.margin_m, join_style="mitre") for z in local.exclusions])
+    holes = [orient(z, -1.0) for z in getattr(zones, "geoms", [zones])]
+    environment = PolygonEnvironment()
+    environment.store(
+        list(boundary.exterior.coords)[:-1], [list(h.exterior.coords)[:-1] for h in holes], validate=True
+    )
+    path, length = environment.find_shortest_path((start.x, start.y), (goal.x, goal.y))
+    return start, goal, path, length
+
+
+@pytest.mark.parametrize("name", ["demo", "cup_trap"])
+def test_examples_have_a_route_longer_than_the_straight_line(name):
+    start, goal, path, length = _shortest_path(name)
+    assert path and length > start.distance(goal) * 1.01
+    if name == "cup_trap":
+        assert path[1][0] < start.x  # the only way out of the cup is backwards, away from the goal
