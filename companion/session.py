@@ -140,7 +140,13 @@ class VehicleSession:
             autopilot=self.autopilot,
             timeout_s=self.options.timeout_s,
             log=self.log,
+            wait_link=self._wait_link,
         )
+
+    async def _wait_link(self) -> None:
+        """After a lost transfer: a fresh heartbeat on the reader, and mavsdk connected again."""
+        await self.link.wait_alive(self.options.timeout_s, fresh_s=1.5)
+        await self.uploader.wait_connected(self.options.timeout_s)
 
     async def start_mission(self) -> None:
         """Arm and start the mission (only ever called for an explicit `--start` or the demo)."""

@@ -13,7 +13,7 @@ import math
 import struct
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from typing import Protocol
 
 from mavsdk.asyncio import (
@@ -66,6 +66,11 @@ def _stderr(line: str) -> None:
 
 class TransferLost(VehicleProtocolError):
     """A transfer timed out or the vehicle vanished mid-way (the caller recovers: wait, read back, retry)."""
+
+    def __init__(self, call: str, result: object) -> None:
+        super().__init__(call, result)
+        name = getattr(result, "name", str(result))
+        self.args = (f"{call} failed: the vehicle stopped answering ({name})",)
 
 
 class MissionUploader(Protocol):
@@ -131,7 +136,7 @@ def _classify(call: str, exc: MissionRawError) -> Exception:
     if result in _LOCAL:
         return LocalProtocolError(call, result)
     if result in _LINK:
-        return TransferLost(call, result, "the vehicle stopped answering")
+        return TransferLost(call, result)
     return VehicleRejected(call, result)
 
 
@@ -208,14 +213,16 @@ class MavsdkUploader:
         call = f"upload_{'mission' if mission_type == MissionType.MISSION else what.replace(' ', '_')}"
         try:
             if mission_type == MissionType.MISSION and converted:
-                shown = -1
-                async for _result, data in self.mission_raw.upload_mission_with_progress(
-                    MissionPlan(converted)
-                ):
-                    percent = int((data.progress or 0.0) * 100)
-                    if percent // 25 != shown // 25:
-                        shown = percent
+                next_mark = 0
+                transfer = self.mission_raw.upload_mission_with_progress(MissionPlan(converted))
+                async for result, data in transfer:
+                    fraction = data.progress if data.progress is not None else math.nan
+                    if result != MissionRawResult.NEXT or not math.isfinite(fraction):
+                        continue
+                    percent = int(fraction * 100)
+                    if percent >= next_mark:
                         self._progress(f"uploading {what}: {percent}% of {len(converted)} items")
+                        next_mark = (percent // 25 + 1) * 25
             elif mission_type == MissionType.MISSION:
                 await self.mission_raw.clear_mission()
             elif mission_type == MissionType.FENCE:
@@ -249,6 +256,7 @@ async def upload_verified(
     timeout_s: float = 15.0,
     attempts: int = 3,
     log: Progress = _stderr,
+    wait_link: Callable[[], Awaitable[None]] | None = None,
 ) -> list[MissionItemRecord]:
     """Upload, read back and compare item by item; return the read-back.
 
@@ -258,6 +266,7 @@ async def upload_verified(
     """
     what = _NAMES[MissionType(mission_type)]
     items = list(items)
+    wait_link = wait_link or (lambda: uploader.wait_connected(timeout_s))
     for attempt in range(1, attempts + 1):
         try:
             await uploader.upload(mission_type, items)
@@ -269,7 +278,7 @@ async def upload_verified(
                     raise ConnectionTimeout(getattr(uploader, "url", "vehicle"), str(exc)) from exc
                 raise
             log(f"{what} upload interrupted ({exc}); waiting for the link to read back")
-            await uploader.wait_connected(timeout_s)
+            await wait_link()
             try:
                 current = await uploader.download(mission_type)
             except TransferLost:
@@ -278,7 +287,7 @@ async def upload_verified(
                 log(f"{what} upload had completed on the vehicle; not uploading again")
                 break
             log(f"the vehicle's {what} differs from ours; uploading again (attempt {attempt + 1})")
-    readback = await _download_retrying(uploader, mission_type, timeout_s)
+    readback = await _download_retrying(uploader, mission_type, wait_link)
     diff = first_difference(items, readback, autopilot=autopilot)
     if diff is not None:
         raise VerificationFailed(what, *diff)
@@ -287,7 +296,7 @@ async def upload_verified(
 
 
 async def _download_retrying(
-    uploader: MissionUploader, mission_type: MissionType, timeout_s: float
+    uploader: MissionUploader, mission_type: MissionType, wait_link: Callable[[], Awaitable[None]]
 ) -> list[MissionItemRecord]:
     for attempt in range(3):
         try:
@@ -295,5 +304,5 @@ async def _download_retrying(
         except TransferLost as exc:
             if attempt == 2:
                 raise ConnectionTimeout(getattr(uploader, "url", "vehicle"), str(exc)) from exc
-            await uploader.wait_connected(timeout_s)
+            await wait_link()
     raise AssertionError("unreachable")
