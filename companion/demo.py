@@ -68,9 +68,16 @@ def track_breaches(track: tuple, fence_m: object, frame: missions.LocalFrame) ->
 
 
 async def run_demo(out_dir: Path, *, log: Log) -> dict:
-    """Fly the demo; returns the summary; raises `FlightCheckFailed` when the flight is not clean."""
+    """Fly the built-in demo scenario; see `fly_scenario`."""
+    return await fly_scenario(load_scenario(str(missions.example_path("demo.yaml"))), out_dir, log=log)
+
+
+async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) -> dict:
+    """Fly a scenario against a fresh simulated vehicle; returns the summary.
+
+    Raises `FlightCheckFailed` when the flight is not clean or IESOVG's length differs from VG's.
+    """
     began = time.perf_counter()
-    scenario = load_scenario(str(missions.example_path("demo.yaml")))
     async with sim_harness.SimVehicle(vehicle_config(scenario)) as sim:
         host, port = sim.address
         options = LinkOptions(connect=parse_url(f"udpout://{host}:{port}"), timeout_s=10.0)
@@ -106,7 +113,7 @@ async def run_demo(out_dir: Path, *, log: Log) -> dict:
             )
             sim_breaches = sim.breaches
             track = sim.track
-        breaches = sim_breaches if isinstance(sim_breaches, int) else len(sim_breaches)
+        breaches = sim_breaches.count
         own = track_breaches(track, context.fence_m, context.frame)
     out_dir.mkdir(parents=True, exist_ok=True)
     plan_path, svg_path = out_dir / "demo.plan", out_dir / "demo.svg"

@@ -150,6 +150,6 @@ class VehicleSession:
 
     async def start_mission(self) -> None:
         """Arm and start the mission (only ever called for an explicit `--start` or the demo)."""
-        self.log("arming and starting the mission (--start)")
+        self.log("arming and starting the mission")
         await self.link.arm()
         await self.link.start_mission()
