@@ -1,0 +1,84 @@
+"""Named scenes for the companion's end-to-end tests, built in local metres and placed on the globe.
+
+Each scene is its own oracle: the zones as shapely geometry in metres (circles as fine polygons), so a
+mission read back from the vehicle can be checked leg by leg without the companion's code.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+from shapely.geometry import LineString, Point, Polygon
+
+import missions
+
+HOME = (47.397742, 8.545594, 488.0)
+FRAME = missions.LocalFrame(*HOME)
+
+
+def to_global(east: float, north: float) -> tuple[float, float]:
+    return FRAME.to_global(east, north)
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    inclusion_m: tuple[tuple[float, float], ...]
+    polygons_m: tuple[tuple[tuple[float, float], ...], ...]
+    circles_m: tuple[tuple[float, float, float], ...]  # east, north, radius
+
+    @property
+    def fence(self) -> missions.Fence:
+        return missions.Fence(
+            inclusion_polygons=(tuple(to_global(*p) for p in self.inclusion_m),),
+            exclusion_polygons=tuple(tuple(to_global(*p) for p in poly) for poly in self.polygons_m),
+            exclusion_circles=tuple(missions.Circle(*to_global(e, n), r) for e, n, r in self.circles_m),
+        )
+
+    @property
+    def plan(self) -> missions.PlanDocument:
+        return missions.PlanDocument(mission=None, fence=self.fence, rally=())
+
+    def zones(self) -> list[tuple[str, object]]:
+        """(label, shapely geometry in metres) for every exclusion zone (true circles to 2 mm)."""
+        zones = [(f"polygon {i}", Polygon(p)) for i, p in enumerate(self.polygons_m, 1)]
+        zones += [
+            (f"circle {i}", Point(e, n).buffer(r, quad_segs=64))
+            for i, (e, n, r) in enumerate(self.circles_m, 1)
+        ]
+        return zones
+
+    def leg_problems(self, points_m, margin_m: float, tolerance_m: float = 0.05) -> list[str]:
+        """Every (leg, zone) closer than the margin, and every leg leaving the inclusion fence."""
+        problems = []
+        inclusion = Polygon(self.inclusion_m)
+        for i, (a, b) in enumerate(itertools.pairwise(points_m), 1):
+            leg = LineString([a, b]) if a != b else Point(a)
+            if not inclusion.covers(leg) or inclusion.boundary.distance(leg) < margin_m - tolerance_m:
+                problems.append(f"leg {i} vs inclusion fence")
+            for label, zone in self.zones():
+                if zone.distance(leg) < margin_m - tolerance_m:
+                    problems.append(f"leg {i} vs {label} ({zone.distance(leg):.2f} m)")
+        return problems
+
+
+# A concave (U-shaped) inclusion fence: the goal sits in the right arm, the home in the left one, so the
+# route must go down, across the base and up, around a square zone and a no-fly circle on the way.
+CONCAVE = Scene(
+    name="concave",
+    inclusion_m=(
+        (-60, -80),
+        (420, -80),
+        (420, 320),
+        (260, 320),
+        (260, 110),
+        (140, 110),
+        (140, 320),
+        (-60, 320),
+    ),
+    polygons_m=(((30, -60), (110, -60), (110, 60), (30, 60)), ((200, 30), (240, 30), (220, 80))),
+    circles_m=((330, 40, 30.0), (60, 200, 25.0)),
+)
+GOAL_M = (340, 260)
+BLOCKED_GOAL_M = (330, 40)  # the centre of a no-fly circle
