@@ -206,8 +206,10 @@ def repair_items(
         new_seq[item.seq] = len(out)
         out.append(item)
     check_path(route_m, fence_m, margin_m)
-    renumbered = tuple(_renumber(i, seq, new_seq) for seq, i in enumerate(out))
-    return Repair(renumbered, tuple(repaired), len(out) - len(items))
+    renumbered = [_renumber(i, seq, new_seq) for seq, i in enumerate(out)]
+    if sum(1 for i in renumbered if i.current) != 1:  # a download may mark none (or several) current
+        renumbered = [replace(i, current=int(i.seq == 0)) for i in renumbered]
+    return Repair(tuple(renumbered), tuple(repaired), len(out) - len(items))
 
 
 def _detour_item(template: MissionItemRecord, lat: float, lon: float) -> MissionItemRecord:
