@@ -254,7 +254,18 @@ async def _live(args: argparse.Namespace) -> dict:
         return await _LIVE[args.command](args, vehicle)
 
 
+def _check_files(args: argparse.Namespace) -> None:
+    """Refuse unwritable output names before touching the vehicle."""
+    if args.command in ("plan", "route"):
+        workflow.check_outputs(args.out)
+    elif args.command == "repair":
+        workflow.check_outputs(args.out, workflow.DOCUMENT_SUFFIXES)
+    elif args.command in ("fence", "mission"):
+        workflow.check_outputs([args.file], workflow.DOCUMENT_SUFFIXES)
+
+
 def _dispatch(args: argparse.Namespace) -> dict:
+    _check_files(args)
     if args.command == "plan":
         return workflow.plan_offline(args.scenario, goal=args.to, options=_plan_options(args), log=_log)
     if args.command == "demo":
