@@ -78,7 +78,7 @@ def run(profile: Profile) -> list[Section]:
     """Every section of the set, printing each as it finishes."""
     facts = machine()
     sections = [Section("Machine", machine_table(facts), facts)]
-    ours_growth = Growth()
+    ours_growth = Growth(runs=profile.runs, total_s=LIMIT_S)
     steps = (
         lambda: paper.main_table(profile.paper_sizes, runs=profile.runs, growth=ours_growth),
         lambda: paper.sweep(

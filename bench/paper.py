@@ -112,7 +112,8 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
         "feasible",
     )
     text = (
-        f"Median of {runs} one-shot runs (`planner.plan`, all preparation included), methods alternating. "
+        f"Median of at least {runs} one-shot runs (`planner.plan`, all preparation included), methods "
+        "alternating; calls of a few milliseconds get more runs. "
         "Improvement = time saved against VG. Obstacles = obstacles in the final search.\n\n"
         + table(headers, rows)
     )
@@ -144,7 +145,9 @@ def sweep(
     headers = ("N", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
     title = f"Table {2 if parameter == 'rho' else 3}: IESOVG {label} sweep ({fixed})"
     return Section(
-        title, f"Median of {runs} one-shot runs, values alternating.\n\n" + table(headers, rows), data
+        title,
+        f"Median of at least {runs} one-shot runs, values alternating.\n\n" + table(headers, rows),
+        data,
     )
 
 

@@ -6,13 +6,15 @@ import gc
 import math
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TypeVar
 
 T = TypeVar("T")
 
 LIMIT_S = 120.0
+EXTRA_ROUNDS = 4
+SHORT_TOTAL_S = 0.2
 
 
 def timed(fn: Callable[[], T]) -> tuple[float, T]:
@@ -97,11 +99,16 @@ def alternate(
     size: float,
     expected: tuple[type[BaseException], ...] = (),
 ) -> dict[str, Outcome]:
-    """Run every call `runs` times, rotating the order each round; an `expected` exception is kept as the
-    call's answer (e.g. "no path") and timed like a result."""
+    """Run every call at least `runs` times, rotating the order each round; an `expected` exception is kept
+    as the call's answer (e.g. "no path") and timed like a result.
+
+    Calls that all finish in milliseconds get extra rounds (up to EXTRA_ROUNDS x runs, while every call's
+    total stays under SHORT_TOTAL_S), so their medians are not at the mercy of one noisy run.
+    """
     names = list(calls)
     outcomes = {name: Outcome(note=growth.skip_reason(name, size)) for name in names}
-    for r in range(runs):
+    r = 0
+    while r < runs or (r < EXTRA_ROUNDS * runs and _all_short(outcomes.values())):
         k = r % len(names)
         for name in names[k:] + names[:k]:
             outcome = outcomes[name]
@@ -114,7 +121,12 @@ def alternate(
                 growth.record(name, size, seconds)
                 if seconds > growth.limit_s:
                     outcome.note = f"one run took {seconds:.0f} s: not repeated"
+        r += 1
     return outcomes
+
+
+def _all_short(outcomes: Iterable[Outcome]) -> bool:
+    return all(sum(o.seconds) < SHORT_TOTAL_S for o in outcomes)
 
 
 def _answer(call: Callable[[], object], expected: tuple[type[BaseException], ...]) -> object:

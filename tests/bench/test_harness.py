@@ -57,7 +57,7 @@ def test_alternate_keeps_expected_errors_as_answers():
     got = alternate(
         {"ok": lambda: 1, "refuses": refuse}, runs=3, growth=Growth(), size=1, expected=(KeyError,)
     )
-    assert got["ok"].result == 1 and len(got["ok"].seconds) == 3
+    assert got["ok"].result == 1 and len(got["ok"].seconds) >= 3
     assert isinstance(got["refuses"].result, KeyError)
 
 
