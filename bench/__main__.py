@@ -39,36 +39,68 @@ class Profile:
     oracle_fields: int
     peer_sizes: Sequence[int]
     hard_fields: Sequence[Field]
-    peer_budget_s: float  # a peer is skipped at a size where all its runs together would pass this
+    # a peer is skipped on a field where all its runs together would pass this (random, hard fields)
+    peer_budget_s: float
+    hard_budget_s: float
 
 
 def full(out: Path = RESULTS) -> Profile:
-    hard = (slalom_field(8, 100), slalom_field(12, 150, side_m=1500.0), clutter_field(150, pairs=10))
+    """`make bench`: the paper's sizes and beyond; sized to finish in well under 15 minutes on 2 cores.
+
+    A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); on the hard fields a peer runs only
+    where its 5 runs fit in one minute, which keeps the whole set inside its budget.
+    """
     return Profile(
-        "full",
-        out,
-        5,
-        PAPER_SIZES,
-        (50, 100, 150, 200),
-        100,
-        30,
-        (15, 50, 100, 200, 500, 1000),
-        hard,
-        LIMIT_S,
+        name="full",
+        out=out,
+        runs=5,
+        paper_sizes=PAPER_SIZES,
+        sweep_sizes=(50, 100, 150, 200),
+        completeness_fields=100,
+        oracle_fields=20,
+        peer_sizes=(15, 50, 100, 200, 500, 1000),
+        hard_fields=(
+            slalom_field(8, 100),
+            slalom_field(12, 150, side_m=1500.0),
+            clutter_field(150, pairs=10),
+        ),
+        peer_budget_s=LIMIT_S,
+        hard_budget_s=60.0,
     )
 
 
 def quick(out: Path = RESULTS / "tmp" / "quick") -> Profile:
-    hard = (slalom_field(4, 30), clutter_field(40, pairs=5))
+    """`make bench-quick`: the same code on smaller sizes, for development (under 2 minutes)."""
     return Profile(
-        "quick", out, 5, (*PAPER_SIZES[:11], 500, 1000), (100, 200), 20, 5, (15, 30, 60), hard, 15.0
+        name="quick",
+        out=out,
+        runs=5,
+        paper_sizes=(*PAPER_SIZES[:11], 500, 1000),
+        sweep_sizes=(100, 200),
+        completeness_fields=20,
+        oracle_fields=5,
+        peer_sizes=(15, 30, 60),
+        hard_fields=(slalom_field(4, 30), clutter_field(40, pairs=5)),
+        peer_budget_s=15.0,
+        hard_budget_s=15.0,
     )
 
 
 def tiny(out: Path = RESULTS / "tmp" / "tiny") -> Profile:
     """A smoke set for the tests: every code path, tiny fields, single runs."""
-    hard = (slalom_field(2, 4), clutter_field(8, pairs=2))
-    return Profile("tiny", out, 1, (5, 10), (10,), 2, 1, (5, 10), hard, 15.0)
+    return Profile(
+        name="tiny",
+        out=out,
+        runs=1,
+        paper_sizes=(5, 10),
+        sweep_sizes=(10,),
+        completeness_fields=2,
+        oracle_fields=1,
+        peer_sizes=(5, 10),
+        hard_fields=(slalom_field(2, 4), clutter_field(8, pairs=2)),
+        peer_budget_s=15.0,
+        hard_budget_s=15.0,
+    )
 
 
 PROFILES = {"full": full, "quick": quick, "tiny": tiny}
@@ -96,7 +128,7 @@ def run(profile: Profile) -> list[Section]:
         lambda: peers.hard_race(
             profile.hard_fields,
             runs=profile.runs,
-            growth=Growth(runs=profile.runs, total_s=profile.peer_budget_s),
+            growth=Growth(runs=profile.runs, total_s=profile.hard_budget_s),
         ),
     )
     peers.warm_up(peers.contenders(), random_field(15))
