@@ -1,24 +1,203 @@
-"""The `sim-harness` command line: a simulated MAVLink vehicle on loopback."""
+"""The `sim-harness` command line: a simulated MAVLink 2 vehicle on loopback UDP."""
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import contextlib
+import signal
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+
+from missions.records import MissionResult
+from sim_harness.config import (
+    DEFAULT_HOME,
+    DEFAULT_MAX_ITEMS,
+    DEFAULT_OUTS,
+    Autopilot,
+    Faults,
+    VehicleConfig,
+    VehicleType,
+)
+from sim_harness.track import dumps_track
+from sim_harness.vehicle import SimVehicle
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_BAD_INPUT = 7
+
+EPILOG = f"""\
+defaults: home {DEFAULT_HOME[0]},{DEFAULT_HOME[1]},{DEFAULT_HOME[2]} (PX4 SITL's Zurich airfield), or
+  the --plan file's planned home; outs {" and ".join(f"{h}:{p}" for h, p in DEFAULT_OUTS)} (PX4 SITL's API
+  and GCS ports); bound on 127.0.0.1 with an ephemeral port (printed on start). The vehicle sends its
+  streams to every --out and answers whoever talks to it. Stop with Ctrl-C or SIGTERM.
+
+exit codes: 0 ok (stopped or --duration elapsed), 2 usage error, 7 bad --plan file.
+"""
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    try:
+        lat, lon, alt = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected LAT,LON,ALT in degrees and metres, got {text!r}"
+        ) from None
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a valid latitude, longitude")
+    return lat, lon, alt
+
+
+def _endpoint(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host, int(port)
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _result(text: str) -> MissionResult:
+    try:
+        return MissionResult[text.upper()]
+    except KeyError:
+        choices = ", ".join(r.name for r in MissionResult if r)
+        raise argparse.ArgumentTypeError(
+            f"unknown MISSION_ACK result {text!r}; choose one of: {choices}"
+        ) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
+    parser = argparse.ArgumentParser(
         prog="sim-harness",
         description="A simulated MAVLink 2 vehicle (PX4 or ArduPilot flavour) on loopback UDP.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--home", type=_home, metavar="LAT,LON,ALT", help="home position (altitude m AMSL)")
+    parser.add_argument(
+        "--out", type=_endpoint, action="append", metavar="HOST:PORT", help="send streams here (repeatable)"
+    )
+    parser.add_argument(
+        "--bind", type=_endpoint, default=("127.0.0.1", 0), metavar="HOST:PORT", help="local UDP address"
+    )
+    parser.add_argument("--autopilot", choices=[a.value for a in Autopilot], help="protocol flavour (px4)")
+    parser.add_argument("--vehicle-type", choices=[v.value for v in VehicleType], help="airframe (copter)")
+    parser.add_argument("--plan", type=Path, metavar="FILE", help="preload mission, fence and rally points")
+    parser.add_argument("--speedup", type=_positive, default=1.0, metavar="X", help="simulated time factor")
+    parser.add_argument("--seed", type=int, default=0, metavar="N", help="seed (the vehicle's UID)")
+    parser.add_argument("--track", type=Path, metavar="FILE", help="write the flown track as GeoJSON on exit")
+    parser.add_argument("--duration", type=_positive, metavar="S", help="exit after S seconds")
+    parser.add_argument(
+        "--max-items", type=int, default=DEFAULT_MAX_ITEMS, metavar="N", help="storage limit per list"
+    )
+    parser.add_argument("--ground-speed", type=_positive, default=10.0, metavar="M_S", help="cruise speed")
+    parser.add_argument("--climb-rate", type=_positive, default=3.0, metavar="M_S", help="climb/descent rate")
+    faults = parser.add_argument_group("faults (for testing a ground station's error paths)")
+    faults.add_argument("--reject-uploads", type=_result, metavar="RESULT", help="end every upload with it")
+    faults.add_argument("--tamper-readback", action="store_true", help="downloads differ in one item")
+    faults.add_argument("--drop-link-after-items", type=int, metavar="N", help="go silent mid-upload, once")
+    faults.add_argument("--silence", type=_positive, default=6.0, metavar="S", help="how long to stay silent")
+    return parser
+
+
+def _config(args: argparse.Namespace) -> VehicleConfig:
+    """The vehicle configuration from the flags; --plan fills what the flags leave unset."""
+    plan = None
+    home, autopilot, vehicle_type = args.home, args.autopilot, args.vehicle_type
+    if args.plan is not None:
+        import missions
+
+        plan = missions.load_document(str(args.plan))
+        mission_home = plan.mission.home if plan.mission is not None else None
+        if home is None and mission_home is not None and mission_home.latitude_deg is not None:
+            home = (mission_home.latitude_deg, mission_home.longitude_deg, mission_home.altitude_m or 0.0)
+        autopilot = autopilot or getattr(plan, "autopilot", None)
+        vehicle_type = vehicle_type or getattr(plan, "vehicle_type", None)
+    return VehicleConfig(
+        home=home or DEFAULT_HOME,
+        outs=tuple(args.out) if args.out else DEFAULT_OUTS,
+        bind=args.bind,
+        autopilot=autopilot or Autopilot.PX4,
+        vehicle_type=vehicle_type or VehicleType.COPTER,
+        plan=plan,
+        speedup=args.speedup,
+        seed=args.seed,
+        max_items=args.max_items,
+        ground_speed_m_s=args.ground_speed,
+        climb_rate_m_s=args.climb_rate,
+        faults=Faults(
+            reject_uploads=args.reject_uploads,
+            tamper_readback=args.tamper_readback,
+            drop_link_after_items=args.drop_link_after_items,
+            silence_s=args.silence,
+        ),
+    )
+
+
+async def serve(
+    config: VehicleConfig, *, duration_s: float | None = None, track_path: Path | None = None
+) -> int:
+    """Run the vehicle until SIGINT / SIGTERM or duration_s; then write the track if asked."""
+    loop = asyncio.get_running_loop()
+    stop = asyncio.Event()
+    signals = (signal.SIGINT, signal.SIGTERM)
+    for signum in signals:
+        loop.add_signal_handler(signum, stop.set)
+    try:
+        async with SimVehicle(config) as vehicle:
+            host, port = vehicle.address
+            outs = ", ".join(f"{h}:{p}" for h, p in config.outs) or "nobody (answers whoever talks to it)"
+            kind = f"{config.autopilot} {config.vehicle_type}"
+            print(f"sim-harness: {kind} on udp {host}:{port}, sending to {outs}", flush=True)
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(stop.wait(), duration_s)
+            track, breaches = vehicle.track, vehicle.breaches
+    finally:
+        for signum in signals:
+            loop.remove_signal_handler(signum)
+    if track_path is not None:
+        properties = {"autopilot": str(config.autopilot), "vehicle_type": str(config.vehicle_type)}
+        track_path.write_text(
+            dumps_track(track, breaches=breaches.details, properties=properties), encoding="utf-8"
+        )
+    print(f"sim-harness: stopped; {len(track)} track points, {breaches.count} fence breaches", flush=True)
+    return EXIT_OK
+
+
+def _attach_negative_home(argv: Sequence[str]) -> list[str]:
+    """`--home -35.3,149.1,584` -> `--home=-35.3,...`: argparse would take the value for an option."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] == "--home" and arg.startswith("-") and arg[1:2].isdigit():
+            out[-1] = f"--home={arg}"
+        else:
+            out.append(arg)
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
-        parser.parse_args(argv)
+        args = parser.parse_args(_attach_negative_home(sys.argv[1:] if argv is None else argv))
     except SystemExit as exc:
         return int(exc.code or 0)
-    print("sim-harness: the vehicle is not implemented yet (the sim_harness issue adds it)", file=sys.stderr)
-    return 9
+    try:
+        config = _config(args)
+    except OSError as exc:
+        print(f"sim-harness: {args.plan}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ValueError as exc:  # MissionsError subclasses are ValueErrors too
+        print(f"sim-harness: {exc}".splitlines()[0], file=sys.stderr)
+        return EXIT_BAD_INPUT if args.plan is not None else EXIT_USAGE
+    try:
+        return asyncio.run(serve(config, duration_s=args.duration, track_path=args.track))
+    except OSError as exc:
+        print(f"sim-harness: {exc}", file=sys.stderr)
+        return EXIT_USAGE

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import TYPE_CHECKING
 
+from missions.model import Autopilot, VehicleType, as_choice
 from missions.records import MissionResult
 
 if TYPE_CHECKING:
@@ -19,30 +19,6 @@ DEFAULT_OUTS: tuple[tuple[str, int], ...] = (("127.0.0.1", 14540), ("127.0.0.1",
 
 DEFAULT_MAX_ITEMS = 500
 """Storage limit per list (mission, fence, rally), items."""
-
-
-class Autopilot(StrEnum):
-    """Protocol flavour of the simulated autopilot."""
-
-    PX4 = "px4"
-    ARDUPILOT = "ardupilot"
-
-
-class VehicleType(StrEnum):
-    """Kind of airframe the simulated vehicle reports and flies like."""
-
-    COPTER = "copter"
-    ROVER = "rover"
-    PLANE = "plane"
-
-
-def parse_choice(enum: type[StrEnum], value: str | StrEnum, what: str) -> StrEnum:
-    """A string or enum member -> the member; a typo names the valid choices."""
-    try:
-        return enum(str(value).lower())
-    except ValueError:
-        choices = ", ".join(member.value for member in enum)
-        raise ValueError(f"unknown {what} {value!r}; choose one of: {choices}") from None
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,8 +55,8 @@ class VehicleConfig:
     faults: Faults = field(default_factory=Faults)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "autopilot", parse_choice(Autopilot, self.autopilot, "autopilot"))
-        object.__setattr__(self, "vehicle_type", parse_choice(VehicleType, self.vehicle_type, "vehicle type"))
+        object.__setattr__(self, "autopilot", as_choice(Autopilot, self.autopilot, "autopilot"))
+        object.__setattr__(self, "vehicle_type", as_choice(VehicleType, self.vehicle_type, "vehicle type"))
         lat, lon, _alt = self.home
         if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
             raise ValueError(f"home {self.home!r} is not a valid latitude, longitude")

@@ -1,0 +1,102 @@
+"""The sim-harness command: a real process on free ports, pymavlink listening on its --out."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink import mavutil
+
+from sim_harness.cli import main
+from tests.sim_harness.scenes import free_udp_port
+
+
+def start(*flags):
+    return subprocess.Popen(
+        [sys.executable, "-m", "sim_harness", *flags],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def listen(port):
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=250, source_component=190)
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_process_sends_heartbeats_to_its_out_and_writes_the_track_after_duration(tmp_path, autopilot):
+    port = free_udp_port()
+    link = listen(port)
+    track = tmp_path / "track.geojson"
+    flags = ["--out", f"127.0.0.1:{port}", "--autopilot", autopilot, "--duration", "2", "--track", str(track)]
+    process = start(*flags, "--home", "-35.363261,149.165230,584", "--vehicle-type", "rover")
+    try:
+        heartbeat = link.recv_match(type="HEARTBEAT", blocking=True, timeout=15)
+        assert heartbeat is not None
+        expected = {
+            "px4": mavutil.mavlink.MAV_AUTOPILOT_PX4,
+            "ardupilot": mavutil.mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        }
+        assert heartbeat.autopilot == expected[autopilot]
+        assert heartbeat.type == mavutil.mavlink.MAV_TYPE_GROUND_ROVER
+        position = link.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=5)
+        assert abs(position.lat / 1e7 + 35.363261) < 1e-6
+        out, err = process.communicate(timeout=20)
+    finally:
+        link.close()
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, err
+    assert f"{autopilot} rover on udp 127.0.0.1:" in out
+    document = json.loads(track.read_text())
+    assert document["type"] == "FeatureCollection"
+    assert document["features"][0]["geometry"]["coordinates"] == [149.16523, -35.363261, 584.0]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_stops_cleanly(tmp_path, signum):
+    port = free_udp_port()
+    link = listen(port)
+    track = tmp_path / "t.geojson"
+    process = start("--out", f"127.0.0.1:{port}", "--track", str(track))
+    try:
+        assert link.recv_match(type="HEARTBEAT", blocking=True, timeout=15) is not None
+        process.send_signal(signum)
+        out, err = process.communicate(timeout=15)
+    finally:
+        link.close()
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, err
+    assert "stopped" in out
+    assert track.exists()
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "code", "message"),
+    [
+        (["--home", "95,8,400"], 2, "not a valid latitude"),
+        (["--out", "localhost"], 2, "expected HOST:PORT"),
+        (["--speedup", "0"], 2, "must be > 0"),
+        (["--autopilot", "betaflight"], 2, "invalid choice"),
+        (["--reject-uploads", "nope"], 2, "unknown MISSION_ACK result"),
+        (["--max-items", "0"], 2, "max_items must be >= 1"),
+        (["--plan", "no/such/file.plan"], 7, "no/such/file.plan"),
+    ],
+)
+def test_bad_arguments_give_one_line_and_an_exit_code(capsys, argv, code, message):
+    assert main(argv) == code
+    err = capsys.readouterr().err
+    assert message in err
+    assert "Traceback" not in err
