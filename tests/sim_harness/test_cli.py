@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+from contextlib import contextmanager
 
 import pytest
 
@@ -18,27 +19,29 @@ from sim_harness.cli import main
 from tests.sim_harness.scenes import free_udp_port
 
 
-def start(*flags):
-    return subprocess.Popen(
-        [sys.executable, "-m", "sim_harness", *flags],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def listen(port):
-    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=250, source_component=190)
+@contextmanager
+def harness(*flags):
+    """A sim-harness process sending to a free port where pymavlink listens; killed if still running."""
+    port = free_udp_port()
+    link = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=250, source_component=190)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "sim_harness", "--out", f"127.0.0.1:{port}", *flags],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        yield process, link
+    finally:
+        link.close()
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_process_sends_heartbeats_to_its_out_and_writes_the_track_after_duration(tmp_path, autopilot):
-    port = free_udp_port()
-    link = listen(port)
     track = tmp_path / "track.geojson"
-    flags = ["--out", f"127.0.0.1:{port}", "--autopilot", autopilot, "--duration", "2", "--track", str(track)]
-    process = start(*flags, "--home", "-35.363261,149.165230,584", "--vehicle-type", "rover")
-    try:
+    flags = ["--autopilot", autopilot, "--duration", "2", "--track", str(track)]
+    with harness(*flags, "--home", "-35.363261,149.165230,584", "--vehicle-type", "rover") as (process, link):
         heartbeat = link.recv_match(type="HEARTBEAT", blocking=True, timeout=15)
         assert heartbeat is not None
         expected = {
@@ -50,11 +53,6 @@ def test_process_sends_heartbeats_to_its_out_and_writes_the_track_after_duration
         position = link.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=5)
         assert abs(position.lat / 1e7 + 35.363261) < 1e-6
         out, err = process.communicate(timeout=20)
-    finally:
-        link.close()
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
     assert process.returncode == 0, err
     assert f"{autopilot} rover on udp 127.0.0.1:" in out
     document = json.loads(track.read_text())
@@ -64,19 +62,11 @@ def test_process_sends_heartbeats_to_its_out_and_writes_the_track_after_duration
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_stops_cleanly(tmp_path, signum):
-    port = free_udp_port()
-    link = listen(port)
     track = tmp_path / "t.geojson"
-    process = start("--out", f"127.0.0.1:{port}", "--track", str(track))
-    try:
+    with harness("--track", str(track)) as (process, link):
         assert link.recv_match(type="HEARTBEAT", blocking=True, timeout=15) is not None
         process.send_signal(signum)
         out, err = process.communicate(timeout=15)
-    finally:
-        link.close()
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
     assert process.returncode == 0, err
     assert "stopped" in out
     assert track.exists()
