@@ -50,11 +50,22 @@ class Codec:
         try:
             messages = parser.parse_buffer(data) or []
         except mavlink.MAVError:
-            return []
+            messages = []
+        finally:
+            _drop_partial_frame(parser)
         return [m for m in messages if m.get_type() not in ("BAD_DATA", "UNKNOWN")]
 
     def forget(self, address: Address) -> None:
         self._parsers.pop(address, None)
+
+
+def _drop_partial_frame(parser: mavlink.MAVLink) -> None:
+    """Forget a frame cut short at the end of a datagram: UDP frames never continue in the next one, and
+    pymavlink would otherwise lose the next datagram's valid frame while finishing the stale one."""
+    parser.buf = bytearray()
+    parser.buf_index = 0
+    parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+    parser.have_prefix_error = False
 
 
 def peer_of(message: mavlink.MAVLink_message) -> Peer:

@@ -113,6 +113,11 @@ class Breaches:
 class _Protocol(asyncio.DatagramProtocol):
     def __init__(self, vehicle: SimVehicle) -> None:
         self.vehicle = vehicle
+        self.closed = asyncio.get_running_loop().create_future()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        if not self.closed.done():
+            self.closed.set_result(None)
 
     def datagram_received(self, data: bytes, addr: tuple) -> None:
         self.vehicle._on_datagram(data, (addr[0], addr[1]))
@@ -157,6 +162,7 @@ class SimVehicle:
         self._silent_until = -math.inf
         self._silence_used = False
         self._transport: asyncio.DatagramTransport | None = None
+        self._protocol: _Protocol | None = None
         self._task: asyncio.Task | None = None
         self._t0 = time.monotonic()
         if config.plan is not None:
@@ -173,7 +179,7 @@ class SimVehicle:
 
     async def start(self) -> None:
         loop = asyncio.get_running_loop()
-        self._transport, _ = await loop.create_datagram_endpoint(
+        self._transport, self._protocol = await loop.create_datagram_endpoint(
             lambda: _Protocol(self), local_addr=self.config.bind
         )
         self._t0 = time.monotonic()
@@ -191,6 +197,7 @@ class SimVehicle:
         transport, self._transport = self._transport, None
         if transport is not None:
             transport.close()
+            await self._protocol.closed  # the socket is closed once the loop has run the close
 
     async def _run(self) -> None:
         next_position = next_status = self._now()
