@@ -33,6 +33,7 @@ REACHED_M = 0.01
 """Distance under which a target counts as reached (the step lands exactly on it)."""
 DEFAULT_TAKEOFF_ALT_M = 10.0
 RTL_MIN_ALT_M = 15.0
+"""Default altitude RTL climbs to before it flies home (RTL_RETURN_ALT / RTL_ALT)."""
 
 
 class LandedState:
@@ -89,6 +90,7 @@ class Flight:
         self.current_seq = self.first_seq
         self.mission_finished = False
         self.takeoff_alt_m = DEFAULT_TAKEOFF_ALT_M
+        self.rtl_alt_m = RTL_MIN_ALT_M
         self._climbing = False
         self._hold_left_s = 0.0
         self._jumps_done: dict[int, int] = {}
@@ -259,7 +261,7 @@ class Flight:
                 return 0.0
             self.mode = Mode.LAND
             return 0.0
-        cruise = self.up_m if self.ground else max(self.up_m, RTL_MIN_ALT_M)
+        cruise = self.up_m if self.ground else max(self.up_m, self.rtl_alt_m)
         if not self.ground and self.up_m < cruise - REACHED_M:
             used, _ = self._fly_to((self.east_m, self.north_m, cruise), budget)
             return used

@@ -22,6 +22,7 @@ from sim_harness.fence import FenceGeometry
 from sim_harness.flight import CurrentChanged, Disarmed, Flight, ItemReached, LandedState
 from sim_harness.mavlink_io import Codec, addressed_to, from_transfer, mavlink, peer_of, to_transfer
 from sim_harness.modes import Mode, ModeTable
+from sim_harness.params import Parameters
 from sim_harness.transfer import (
     ARDUPILOT_FLAVOUR,
     PX4_FLAVOUR,
@@ -61,6 +62,11 @@ MAV_AUTOPILOTS = {
 }
 FIRMWARE_VERSIONS = {Autopilot.PX4: (1, 15, 0), Autopilot.ARDUPILOT: (4, 5, 0)}
 FORCE_MAGIC = 21196
+FLIGHT_SETTINGS = {
+    "ground_speed": "ground_speed_m_s", "climb_rate": "climb_rate_m_s", "takeoff_alt": "takeoff_alt_m",
+    "rtl_alt": "rtl_alt_m",
+}  # fmt: skip
+"""Parameter role -> the Flight attribute it sets."""
 SENSORS = 0x2F  # gyro, accel, mag, absolute pressure, GPS
 
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
@@ -149,6 +155,12 @@ class SimVehicle:
             home_at_seq0=ardupilot,
         )
         self._modes = ModeTable(config.autopilot, config.vehicle_type)
+        flight = self._flight
+        self._params = Parameters(
+            config.autopilot,
+            {"ground_speed": flight.ground_speed_m_s, "climb_rate": flight.climb_rate_m_s,
+             "takeoff_alt": flight.takeoff_alt_m, "rtl_alt": flight.rtl_alt_m},
+        )  # fmt: skip
         self._uid = random.Random(config.seed).getrandbits(64)
         self._outs: list[Address] = list(config.outs)
         self._routes: dict[Peer, set[Address]] = {}
@@ -266,6 +278,16 @@ class SimVehicle:
         }
 
     @property
+    def parameters(self) -> dict[str, float]:
+        """The parameter values as a ground station reads them (speeds in the flavour's units)."""
+        return dict(self._params.values)
+
+    @property
+    def settings(self) -> dict[str, float]:
+        """The flight settings in force: ground_speed_m_s, climb_rate_m_s, takeoff_alt_m, rtl_alt_m."""
+        return {attribute: getattr(self._flight, attribute) for attribute in FLIGHT_SETTINGS.values()}
+
+    @property
     def armed(self) -> bool:
         return self._flight.armed
 
@@ -371,6 +393,23 @@ class SimVehicle:
                 self._set_mode(mode)
         elif kind == "MISSION_SET_CURRENT" and self._flight.set_current(message.seq):
             self._send(self._mission_current())
+        elif kind.startswith("PARAM_"):
+            self._on_param(message, peer)
+
+    def _on_param(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
+        kind, params = message.get_type(), self._params
+        if kind == "PARAM_REQUEST_LIST":
+            for index in range(len(params)):
+                self._send(mavlink.MAVLink_param_value_message(*params.wire(params.name_of(index))), to=peer)
+        elif kind == "PARAM_REQUEST_READ":
+            name = params.name_of(message.param_index) if message.param_index >= 0 else message.param_id
+            if name in params.index:
+                self._send(mavlink.MAVLink_param_value_message(*params.wire(name)), to=peer)
+        elif kind == "PARAM_SET" and message.param_id in params.index:
+            role = params.set(message.param_id, message.param_value, message.param_type)
+            if role is not None:
+                setattr(self._flight, FLIGHT_SETTINGS[role[0]], role[1])
+            self._send(mavlink.MAVLink_param_value_message(*params.wire(message.param_id)))
 
     def _emit(self, output: Output) -> None:
         """Act on the transfer machine's events first (a fault may silence the link), then send."""
