@@ -92,6 +92,7 @@ class Flight:
         self.takeoff_alt_m = DEFAULT_TAKEOFF_ALT_M
         self.rtl_alt_m = RTL_MIN_ALT_M
         self._climbing = False
+        self.guided_target: tuple[float, float, float] | None = None
         self._hold_left_s = 0.0
         self._jumps_done: dict[int, int] = {}
         self.track: list[tuple[float, float, float, float]] = [self._fix()]
@@ -143,6 +144,7 @@ class Flight:
 
     def set_mode(self, mode: Mode) -> None:
         self._climbing = False
+        self.guided_target = None
         if mode == Mode.MISSION and self.mode != Mode.MISSION and self.mission_finished:
             self.current_seq = self.first_seq
             self.mission_finished = False
@@ -156,6 +158,13 @@ class Flight:
             self.takeoff_alt_m = alt_m
         self.mode = mode
         self._climbing = True
+
+    def goto(self, lat_deg: float | None, lon_deg: float | None, up_m: float | None, *, mode: Mode) -> None:
+        """Fly to a position and hold (PX4 reposition in HOLD, ArduPilot GUIDED); None keeps that axis."""
+        east, north = (self.east_m, self.north_m) if lat_deg is None else self.to_local(lat_deg, lon_deg)
+        up = self.up_m if up_m is None or self.ground else up_m
+        self.set_mode(mode)
+        self.guided_target = (east, north, up)
 
     def set_mission(self, items: tuple[MissionItemRecord, ...]) -> None:
         self.mission = items
@@ -198,6 +207,11 @@ class Flight:
             return None
         if self._climbing and self.mode in (Mode.TAKEOFF, Mode.GUIDED):
             return self._climb_to(self.takeoff_alt_m, budget)
+        if self.guided_target is not None and self.mode in (Mode.GUIDED, Mode.HOLD):
+            used, reached = self._fly_to(self.guided_target, budget)
+            if reached:
+                self.guided_target = None
+            return used
         if self.mode == Mode.LAND:
             return self._land(budget, events)
         if self.mode == Mode.RTL:

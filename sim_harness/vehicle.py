@@ -11,6 +11,7 @@ import asyncio
 import inspect
 import math
 import random
+import socket
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -162,7 +163,7 @@ class SimVehicle:
              "takeoff_alt": flight.takeoff_alt_m, "rtl_alt": flight.rtl_alt_m},
         )  # fmt: skip
         self._uid = random.Random(config.seed).getrandbits(64)
-        self._outs: list[Address] = list(config.outs)
+        self._outs: list[Address] = [resolve(host, port) for host, port in config.outs]
         self._routes: dict[Peer, set[Address]] = {}
         self._heard: dict[Address, float] = {}
         self._counters: Counter[str] = Counter()
@@ -240,8 +241,9 @@ class SimVehicle:
 
     def add_out(self, host: str, port: int) -> None:
         """Also send the streams to host:port (like SITL's --out)."""
-        if (host, int(port)) not in self._outs:
-            self._outs.append((host, int(port)))
+        address = resolve(host, port)
+        if address not in self._outs:
+            self._outs.append(address)
 
     @property
     def mission(self) -> tuple[MissionItemRecord, ...]:
@@ -395,6 +397,14 @@ class SimVehicle:
             self._send(self._mission_current())
         elif kind.startswith("PARAM_"):
             self._on_param(message, peer)
+        elif (
+            kind == "SET_POSITION_TARGET_GLOBAL_INT"
+            and self._flight.mode == Mode.GUIDED
+            and self._flight.armed
+        ):
+            relative = message.coordinate_frame != mavlink.MAV_FRAME_GLOBAL_INT
+            up = message.alt if relative else message.alt - self.config.home[2]
+            self._flight.goto(message.lat_int / 1e7, message.lon_int / 1e7, up, mode=Mode.GUIDED)
 
     def _on_param(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
         kind, params = message.get_type(), self._params
@@ -459,8 +469,17 @@ class SimVehicle:
     def _on_command(self, message: mavlink.MAVLink_message, peer: Peer) -> None:
         self._counters["commands"] += 1
         if message.get_type() == "COMMAND_INT":
+            global_frame = message.frame in (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
+            relative = message.frame in (
+                mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            )
+            scale = 1e-7 if global_frame or relative else 1.0
+            altitude = (
+                message.z + self.config.home[2] if relative else message.z
+            )  # AMSL, as COMMAND_LONG has it
             params = (message.param1, message.param2, message.param3, message.param4,
-                      float(message.x), float(message.y), message.z)  # fmt: skip
+                      message.x * scale, message.y * scale, altitude)  # fmt: skip
         else:
             params = (message.param1, message.param2, message.param3, message.param4,
                       message.param5, message.param6, message.param7)  # fmt: skip
@@ -506,6 +525,8 @@ class SimVehicle:
                 return DENIED, "speed must be > 0", []
             self._flight.ground_speed_m_s = p[1]
             return ACCEPTED, "", []
+        if command == c.MAV_CMD_DO_REPOSITION:
+            return self._reposition(p[4], p[5], p[6])
         if command == c.MAV_CMD_DO_PAUSE_CONTINUE:
             return self._set_mode(Mode.MISSION if p[0] >= 0.5 else Mode.HOLD)
         return UNSUPPORTED, "", []
@@ -551,6 +572,18 @@ class SimVehicle:
         else:
             relative = altitude - self.config.home[2] if math.isfinite(altitude) else None
             flight.takeoff(relative)  # PX4: param7 is AMSL, NaN = default
+        return ACCEPTED, "", [self._heartbeat()]
+
+    def _reposition(self, lat: float, lon: float, altitude_amsl: float) -> tuple[int, str, list]:
+        flight = self._flight
+        if not flight.armed or (not flight.ground and flight.landed_state == LandedState.ON_GROUND):
+            return DENIED, "Reposition refused: not flying", []
+        horizontal = math.isfinite(lat) and math.isfinite(lon) and not (lat == 0 and lon == 0)
+        if horizontal and not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            return DENIED, "Reposition refused: invalid position", []
+        up = altitude_amsl - self.config.home[2] if math.isfinite(altitude_amsl) else None
+        mode = Mode.GUIDED if self.config.autopilot == Autopilot.ARDUPILOT else Mode.HOLD
+        flight.goto(lat if horizontal else None, lon if horizontal else None, up, mode=mode)
         return ACCEPTED, "", [self._heartbeat()]
 
     def _mission_start(self, first: float) -> tuple[int, str, list]:
@@ -689,6 +722,16 @@ class SimVehicle:
         self._send(self._mission_current())
         if not self._fence.empty:
             self._send(self._fence_status())
+
+
+def resolve(host: str, port: int) -> Address:
+    """An IPv4 (address, port), resolved once so that sending never waits on a name lookup."""
+    try:
+        info = socket.getaddrinfo(host, int(port), socket.AF_INET, socket.SOCK_DGRAM)
+    except socket.gaierror as exc:
+        raise OSError(f"cannot resolve out address {host}:{port}: {exc.strerror}") from None
+    address = info[0][4]
+    return address[0], address[1]
 
 
 def _whole(value: float, default: int = 0) -> int:

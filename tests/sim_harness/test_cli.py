@@ -83,6 +83,7 @@ def test_signal_stops_cleanly(tmp_path, signum):
         (["--reject-uploads", "nope"], 2, "unknown MISSION_ACK result"),
         (["--max-items", "0"], 2, "max_items must be >= 1"),
         (["--plan", "no/such/file.plan"], 7, "no/such/file.plan"),
+        (["--out", "no-such-host.invalid:14550", "--duration", "1"], 2, "cannot resolve out address"),
     ],
 )
 def test_bad_arguments_give_one_line_and_an_exit_code(capsys, argv, code, message):

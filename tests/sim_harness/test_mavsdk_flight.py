@@ -14,6 +14,8 @@ from tests.sim_harness.gcs import mavsdk_session, to_mavsdk
 from tests.sim_harness.pymav import PymavlinkGcs
 from tests.sim_harness.scenes import (
     HOME_ALT,
+    HOME_LAT,
+    HOME_LON,
     item,
     passes_in_order,
     run,
@@ -150,5 +152,45 @@ def test_takeoff_then_rtl_lands_at_home():
             await vehicle.wait_until(lambda v: not v.armed, timeout_s=20)
             assert vehicle.position[2] == pytest.approx(HOME_ALT)
             assert vehicle.mode == "LAND", "RTL at home goes straight to landing"
+
+    run(scenario())
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_goto_location_flies_there_and_holds(autopilot):
+    target = (HOME_LAT + 0.001, HOME_LON - 0.001, HOME_ALT + 25.0)
+
+    async def scenario():
+        async with mavsdk_session(autopilot=autopilot, speedup=SPEEDUP) as session:
+            vehicle = session.vehicle
+            action = ActionAsync(session.system)
+            await action.arm()
+            await action.takeoff()
+            await vehicle.wait_until(lambda v: v.position[2] > HOME_ALT + 1, timeout_s=10)
+            await action.goto_location(*target, 0.0)
+            await vehicle.wait_until(lambda v: passes_in_order(v.track, [target]), timeout_s=10)
+            assert vehicle.mode == ("GUIDED" if autopilot == "ardupilot" else "HOLD")
+            assert vehicle.armed
+
+    run(scenario())
+
+
+def test_set_position_target_moves_an_ardupilot_vehicle_in_guided():
+    async def scenario():
+        async with mavsdk_session(autopilot="ardupilot", speedup=SPEEDUP) as session:
+            vehicle = session.vehicle
+            action = ActionAsync(session.system)
+            await action.arm()
+            await action.takeoff()
+            await vehicle.wait_until(
+                lambda v: v.mode == "GUIDED" and v.position[2] > HOME_ALT + 1, timeout_s=10
+            )
+            target = (HOME_LAT - 0.0005, HOME_LON + 0.0005, HOME_ALT + 12.0)
+            with PymavlinkGcs(vehicle.address) as gcs:
+                gcs.link.mav.set_position_target_global_int_send(
+                    0, 1, 1, 6, 0b0000111111111000, round(target[0] * 1e7), round(target[1] * 1e7), 12.0,
+                    0, 0, 0, 0, 0, 0, 0, 0,
+                )  # fmt: skip
+                await vehicle.wait_until(lambda v: passes_in_order(v.track, [target]), timeout_s=10)
 
     run(scenario())
