@@ -7,6 +7,7 @@ ArduPilot inside all of them (intersection). Circles become 64-segment polygons 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 from shapely import LineString, Point, Polygon, intersection_all, prepare, union_all
 from shapely.geometry.base import BaseGeometry
@@ -81,3 +82,73 @@ class FenceGeometry:
             if leg.intersects(zone) and not leg.touches(zone):
                 return label
         return None
+
+
+@dataclass(frozen=True, slots=True)
+class Breach:
+    """One fence breach: when and where the track left an inclusion fence or entered an exclusion zone."""
+
+    t_s: float
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float
+    zone: str
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Breaches:
+    """The breach count and each breach; also behaves as the count (int(), ==, len, bool) and iterates."""
+
+    count: int
+    details: tuple[Breach, ...]
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __int__(self) -> int:
+        return self.count
+
+    def __bool__(self) -> bool:
+        return self.count > 0
+
+    def __iter__(self):
+        return iter(self.details)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, int):
+            return self.count == other
+        if isinstance(other, Breaches):
+            return self.details == other.details
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.details)
+
+
+class BreachMonitor:
+    """Counts breaches along the flown track: each time a leg leaves the inclusion fence or enters an
+    exclusion zone, once until the vehicle is back inside."""
+
+    def __init__(self, geometry: FenceGeometry) -> None:
+        self.geometry = geometry
+        self.details: list[Breach] = []
+        self.in_breach = False
+        self._checked = 1
+
+    def set_geometry(self, geometry: FenceGeometry) -> None:
+        self.geometry = geometry
+        self.in_breach = False
+
+    def check(self, track: Sequence[tuple[float, float, float, float]], to_local: ToLocal) -> list[Breach]:
+        """The new breaches along the track points added since the last check."""
+        new: list[Breach] = []
+        if not self.geometry.empty:
+            for index in range(max(self._checked, 1), len(track)):
+                start, end = to_local(*track[index - 1][1:3]), to_local(*track[index][1:3])
+                zone = self.geometry.segment_violation(start, end)
+                if zone is not None and not self.in_breach:
+                    new.append(Breach(*track[index], zone=zone))
+                self.in_breach = self.geometry.violation(*end) is not None
+        self._checked = len(track)
+        self.details.extend(new)
+        return new

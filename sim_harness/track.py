@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 
-from sim_harness.vehicle import Breach
+from sim_harness.fence import Breach
 
 Fix = tuple[float, float, float, float]
 

@@ -10,20 +10,19 @@ from __future__ import annotations
 import asyncio
 import inspect
 import math
-import random
 import socket
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from missions.records import MissionItemRecord, MissionType
-from sim_harness.config import Autopilot, VehicleConfig, VehicleType
-from sim_harness.fence import FenceGeometry
+from sim_harness.config import Autopilot, VehicleConfig
+from sim_harness.fence import Breaches, BreachMonitor, FenceGeometry
 from sim_harness.flight import CurrentChanged, Disarmed, Flight, ItemReached, LandedState
 from sim_harness.mavlink_io import Codec, addressed_to, from_transfer, mavlink, peer_of, to_transfer
 from sim_harness.modes import Mode, ModeTable
 from sim_harness.params import Parameters
+from sim_harness.telemetry import Telemetry
 from sim_harness.transfer import (
     ARDUPILOT_FLAVOUR,
     PX4_FLAVOUR,
@@ -44,77 +43,16 @@ TICK_S = 0.02
 POSITION_PERIOD_S = 0.2
 STATUS_PERIOD_S = 1.0
 PEER_EXPIRY_S = 60.0
-
-CAPABILITIES = (
-    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-    | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
-    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
-    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
-    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-)
-MAV_TYPES = {
-    VehicleType.COPTER: mavlink.MAV_TYPE_QUADROTOR,
-    VehicleType.ROVER: mavlink.MAV_TYPE_GROUND_ROVER,
-    VehicleType.PLANE: mavlink.MAV_TYPE_FIXED_WING,
-}
-MAV_AUTOPILOTS = {
-    Autopilot.PX4: mavlink.MAV_AUTOPILOT_PX4,
-    Autopilot.ARDUPILOT: mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-}
-FIRMWARE_VERSIONS = {Autopilot.PX4: (1, 15, 0), Autopilot.ARDUPILOT: (4, 5, 0)}
 FORCE_MAGIC = 21196
 FLIGHT_SETTINGS = {
     "ground_speed": "ground_speed_m_s", "climb_rate": "climb_rate_m_s", "takeoff_alt": "takeoff_alt_m",
     "rtl_alt": "rtl_alt_m",
 }  # fmt: skip
 """Parameter role -> the Flight attribute it sets."""
-SENSORS = 0x2F  # gyro, accel, mag, absolute pressure, GPS
-
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 DENIED = mavlink.MAV_RESULT_DENIED
 UNSUPPORTED = mavlink.MAV_RESULT_UNSUPPORTED
 FAILED = mavlink.MAV_RESULT_FAILED
-
-
-@dataclass(frozen=True, slots=True)
-class Breach:
-    """One fence breach: when and where the track left an inclusion fence or entered an exclusion zone."""
-
-    t_s: float
-    latitude_deg: float
-    longitude_deg: float
-    altitude_m: float
-    zone: str
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Breaches:
-    """The breach count and each breach; also behaves as the count (int(), ==, len, bool) and iterates."""
-
-    count: int
-    details: tuple[Breach, ...]
-
-    def __len__(self) -> int:
-        return self.count
-
-    def __int__(self) -> int:
-        return self.count
-
-    def __bool__(self) -> bool:
-        return self.count > 0
-
-    def __iter__(self):
-        return iter(self.details)
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, int):
-            return self.count == other
-        if isinstance(other, Breaches):
-            return self.details == other.details
-        return NotImplemented
-
-    def __hash__(self) -> int:
-        return hash(self.details)
 
 
 class _Protocol(asyncio.DatagramProtocol):
@@ -162,22 +100,19 @@ class SimVehicle:
             {"ground_speed": flight.ground_speed_m_s, "climb_rate": flight.climb_rate_m_s,
              "takeoff_alt": flight.takeoff_alt_m, "rtl_alt": flight.rtl_alt_m},
         )  # fmt: skip
-        self._uid = random.Random(config.seed).getrandbits(64)
         self._outs: list[Address] = [resolve(host, port) for host, port in config.outs]
         self._routes: dict[Peer, set[Address]] = {}
         self._heard: dict[Address, float] = {}
         self._counters: Counter[str] = Counter()
         self._plan_ids: Counter[int] = Counter()
-        self._fence = FenceGeometry((), self._flight.to_local, intersect=ardupilot)
-        self._breaches: list[Breach] = []
-        self._in_breach = False
-        self._checked_track = 1
+        self._monitor = BreachMonitor(FenceGeometry((), self._flight.to_local, intersect=ardupilot))
         self._silent_until = -math.inf
         self._silence_used = False
         self._transport: asyncio.DatagramTransport | None = None
         self._protocol: _Protocol | None = None
         self._task: asyncio.Task | None = None
         self._t0 = time.monotonic()
+        self._telemetry = Telemetry(config, self._flight, self._modes, self._now)
         if config.plan is not None:
             self._preload(config.plan)
 
@@ -226,7 +161,7 @@ class SimVehicle:
                 self._send_status()
             if now_s >= next_position:
                 next_position = now_s + POSITION_PERIOD_S
-                self._send(self._global_position())
+                self._send(self._telemetry.global_position())
             await asyncio.sleep(TICK_S)
 
     # ----- observer API ---------------------------------------------------------------------------------
@@ -264,7 +199,7 @@ class SimVehicle:
 
     @property
     def breaches(self) -> Breaches:
-        details = tuple(self._breaches)
+        details = tuple(self._monitor.details)
         return Breaches(len(details), details)
 
     @property
@@ -394,7 +329,7 @@ class SimVehicle:
             if mode is not None:
                 self._set_mode(mode)
         elif kind == "MISSION_SET_CURRENT" and self._flight.set_current(message.seq):
-            self._send(self._mission_current())
+            self._send(self._telemetry.mission_current())
         elif kind.startswith("PARAM_"):
             self._on_param(message, peer)
         elif (
@@ -448,11 +383,10 @@ class SimVehicle:
         self._plan_ids[event.mission_type] += 1
         if event.mission_type == MissionType.MISSION:
             self._flight.set_mission(event.items)
-            self._send(self._mission_current())
+            self._send(self._telemetry.mission_current())
         elif event.mission_type == MissionType.FENCE:
             intersect = self.config.autopilot == Autopilot.ARDUPILOT
-            self._fence = FenceGeometry(event.items, self._flight.to_local, intersect=intersect)
-            self._in_breach = False
+            self._monitor.set_geometry(FenceGeometry(event.items, self._flight.to_local, intersect=intersect))
 
     def _maybe_drop_link(self, received: int) -> None:
         threshold = self.config.faults.drop_link_after_items
@@ -498,7 +432,7 @@ class SimVehicle:
             reply = self._requested(_whole(p[0], -1))
             return (ACCEPTED, "", [reply]) if reply is not None else (UNSUPPORTED, "", [])
         if command == c.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
-            return ACCEPTED, "", [self._autopilot_version()]
+            return ACCEPTED, "", [self._telemetry.autopilot_version()]
         if command == c.MAV_CMD_SET_MESSAGE_INTERVAL:
             return ACCEPTED, "", []
         if command == c.MAV_CMD_COMPONENT_ARM_DISARM:
@@ -519,7 +453,7 @@ class SimVehicle:
         if command == c.MAV_CMD_DO_SET_MISSION_CURRENT:
             if not self._flight.set_current(_whole(p[0], -1)):
                 return DENIED, "no such mission item", []
-            return ACCEPTED, "", [self._mission_current()]
+            return ACCEPTED, "", [self._telemetry.mission_current()]
         if command == c.MAV_CMD_DO_CHANGE_SPEED:
             if not p[1] > 0:
                 return DENIED, "speed must be > 0", []
@@ -533,14 +467,14 @@ class SimVehicle:
 
     def _requested(self, message_id: int) -> mavlink.MAVLink_message | None:
         builders = {
-            mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version,
-            mavlink.MAVLINK_MSG_ID_HOME_POSITION: self._home_position,
-            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._global_position,
-            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._heartbeat,
-            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._sys_status,
-            mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self._extended_sys_state,
-            mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._mission_current,
-            mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: self._gps_raw,
+            mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._telemetry.autopilot_version,
+            mavlink.MAVLINK_MSG_ID_HOME_POSITION: self._telemetry.home_position,
+            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._telemetry.global_position,
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._telemetry.heartbeat,
+            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._telemetry.sys_status,
+            mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self._telemetry.extended_sys_state,
+            mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self._telemetry.mission_current,
+            mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: self._telemetry.gps_raw,
             mavlink.MAVLINK_MSG_ID_FENCE_STATUS: self._fence_status,
         }
         builder = builders.get(message_id)
@@ -551,15 +485,15 @@ class SimVehicle:
         if arm:
             if flight.armed:
                 return ACCEPTED, "", []
-            zone = self._fence.violation(flight.east_m, flight.north_m)
+            zone = self._monitor.geometry.violation(flight.east_m, flight.north_m)
             if zone is not None and not force:
                 return DENIED, f"PreArm: vehicle breaches fence ({zone})", []
             flight.arm()
-            return ACCEPTED, "", [self._heartbeat()]
+            return ACCEPTED, "", [self._telemetry.heartbeat()]
         if flight.armed and flight.landed_state != LandedState.ON_GROUND and not force:
             return DENIED, "Disarm refused: vehicle is in the air", []
         flight.disarm()
-        return ACCEPTED, "", [self._heartbeat()]
+        return ACCEPTED, "", [self._telemetry.heartbeat()]
 
     def _takeoff(self, altitude: float) -> tuple[int, str, list]:
         flight = self._flight
@@ -572,7 +506,7 @@ class SimVehicle:
         else:
             relative = altitude - self.config.home[2] if math.isfinite(altitude) else None
             flight.takeoff(relative)  # PX4: param7 is AMSL, NaN = default
-        return ACCEPTED, "", [self._heartbeat()]
+        return ACCEPTED, "", [self._telemetry.heartbeat()]
 
     def _reposition(self, lat: float, lon: float, altitude_amsl: float) -> tuple[int, str, list]:
         flight = self._flight
@@ -584,7 +518,7 @@ class SimVehicle:
         up = altitude_amsl - self.config.home[2] if math.isfinite(altitude_amsl) else None
         mode = Mode.GUIDED if self.config.autopilot == Autopilot.ARDUPILOT else Mode.HOLD
         flight.goto(lat if horizontal else None, lon if horizontal else None, up, mode=mode)
-        return ACCEPTED, "", [self._heartbeat()]
+        return ACCEPTED, "", [self._telemetry.heartbeat()]
 
     def _mission_start(self, first: float) -> tuple[int, str, list]:
         if not self.mission:
@@ -597,7 +531,7 @@ class SimVehicle:
         if mode == Mode.MISSION and not self.mission:
             return DENIED, "Mode change refused: no mission", []
         self._flight.set_mode(mode)
-        self._send(self._heartbeat())
+        self._send(self._telemetry.heartbeat())
         return ACCEPTED, "", []
 
     # ----- simulation -----------------------------------------------------------------------------------
@@ -608,119 +542,30 @@ class SimVehicle:
                 case ItemReached():
                     self._send(mavlink.MAVLink_mission_item_reached_message(event.seq))
                 case CurrentChanged():
-                    self._send(self._mission_current())
+                    self._send(self._telemetry.mission_current())
                 case Disarmed():
                     if self.config.autopilot == Autopilot.ARDUPILOT:
                         # Real ArduPilot stays in AUTO / LAND here, but mavsdk 4.1 aborts the whole process
                         # (std::future_error) when asked to arm an ArduPilot vehicle in those modes.
                         self._flight.set_mode(Mode.HOLD)
-                    self._send(self._heartbeat())
+                    self._send(self._telemetry.heartbeat())
         self._check_fence()
 
     def _check_fence(self) -> None:
-        track = self._flight.track
-        if self._fence.empty:
-            self._checked_track = len(track)
-            return
-        for index in range(max(self._checked_track, 1), len(track)):
-            start = self._flight.to_local(*track[index - 1][1:3])
-            end = self._flight.to_local(*track[index][1:3])
-            zone = self._fence.segment_violation(start, end)
-            if zone is not None and not self._in_breach:
-                self._breaches.append(Breach(*track[index], zone=zone))
-                self._send(self._fence_status())
-            self._in_breach = self._fence.violation(*end) is not None
-        self._checked_track = len(track)
-
-    # ----- messages -------------------------------------------------------------------------------------
-
-    def _time_boot_ms(self) -> int:
-        return int(self._now() * 1000) & 0xFFFFFFFF
-
-    def _heartbeat(self) -> mavlink.MAVLink_message:
-        flight = self._flight
-        status = mavlink.MAV_STATE_ACTIVE if flight.armed else mavlink.MAV_STATE_STANDBY
-        return mavlink.MAVLink_heartbeat_message(
-            MAV_TYPES[self.config.vehicle_type], MAV_AUTOPILOTS[self.config.autopilot],
-            self._modes.base_mode(flight.mode, armed=flight.armed), self._modes.custom_mode(flight.mode),
-            status, 3,
-        )  # fmt: skip
-
-    def _autopilot_version(self) -> mavlink.MAVLink_message:
-        major, minor, patch = FIRMWARE_VERSIONS[self.config.autopilot]
-        version = (major << 24) | (minor << 16) | (patch << 8) | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
-        return mavlink.MAVLink_autopilot_version_message(
-            CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, self._uid, [0] * 18
-        )
-
-    def _home_position(self) -> mavlink.MAVLink_message:
-        lat, lon, alt = self.config.home
-        return mavlink.MAVLink_home_position_message(
-            round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
-            0.0, 0.0, 0.0, int(self._now() * 1e6),
-        )  # fmt: skip
-
-    def _global_position(self) -> mavlink.MAVLink_message:
-        flight = self._flight
-        lat, lon, alt = flight.position
-        ve, vn, vu = flight.velocity_m_s
-        heading = (
-            (round(math.degrees(math.atan2(ve, vn)) * 100) % 36000) if math.hypot(ve, vn) > 0.1 else 65535
-        )
-        return mavlink.MAVLink_global_position_int_message(
-            self._time_boot_ms(), round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
-            round(flight.up_m * 1000), _cm_s(vn), _cm_s(ve), _cm_s(-vu), heading,
-        )  # fmt: skip
-
-    def _gps_raw(self) -> mavlink.MAVLink_message:
-        lat, lon, alt = self._flight.position
-        return mavlink.MAVLink_gps_raw_int_message(
-            int(self._now() * 1e6), mavlink.GPS_FIX_TYPE_3D_FIX, round(lat * 1e7), round(lon * 1e7),
-            round(alt * 1000), 80, 120, 0, 65535, 12,
-        )  # fmt: skip
-
-    def _sys_status(self) -> mavlink.MAVLink_message:
-        return mavlink.MAVLink_sys_status_message(
-            SENSORS, SENSORS, SENSORS, 150, 12600, -1, 90, 0, 0, 0, 0, 0, 0
-        )
-
-    def _extended_sys_state(self) -> mavlink.MAVLink_message:
-        return mavlink.MAVLink_extended_sys_state_message(
-            mavlink.MAV_VTOL_STATE_UNDEFINED, self._flight.landed_state
-        )
-
-    def _mission_current(self) -> mavlink.MAVLink_message:
-        flight = self._flight
-        total = len(self.mission)
-        if not total:
-            state = mavlink.MISSION_STATE_NO_MISSION
-        elif flight.mission_finished:
-            state = mavlink.MISSION_STATE_COMPLETE
-        elif flight.mode == Mode.MISSION and flight.armed:
-            state = mavlink.MISSION_STATE_ACTIVE
-        else:
-            state = mavlink.MISSION_STATE_NOT_STARTED
-        in_mission = 1 if flight.mode == Mode.MISSION else 2
-        return mavlink.MAVLink_mission_current_message(
-            flight.current_seq if total else 0, total, state, in_mission
-        )
+        if self._monitor.check(self._flight.track, self._flight.to_local):
+            self._send(self._fence_status())
 
     def _fence_status(self) -> mavlink.MAVLink_message:
-        last = self._breaches[-1] if self._breaches else None
-        return mavlink.MAVLink_fence_status_message(
-            1 if self._in_breach else 0, len(self._breaches) & 0xFFFF,
-            mavlink.FENCE_BREACH_BOUNDARY if last else mavlink.FENCE_BREACH_NONE,
-            int(last.t_s * 1000) & 0xFFFFFFFF if last else 0, mavlink.FENCE_MITIGATE_NONE,
-        )  # fmt: skip
+        return self._telemetry.fence_status(self._monitor.details, in_breach=self._monitor.in_breach)
 
     def _send_status(self) -> None:
-        self._send(self._heartbeat())
-        self._send(self._sys_status())
-        self._send(self._extended_sys_state())
-        self._send(self._gps_raw())
-        self._send(self._home_position())
-        self._send(self._mission_current())
-        if not self._fence.empty:
+        self._send(self._telemetry.heartbeat())
+        self._send(self._telemetry.sys_status())
+        self._send(self._telemetry.extended_sys_state())
+        self._send(self._telemetry.gps_raw())
+        self._send(self._telemetry.home_position())
+        self._send(self._telemetry.mission_current())
+        if not self._monitor.geometry.empty:
             self._send(self._fence_status())
 
 
@@ -737,7 +582,3 @@ def resolve(host: str, port: int) -> Address:
 def _whole(value: float, default: int = 0) -> int:
     """A command parameter as an integer; NaN or infinity (\"unset\" on the wire) gives the default."""
     return int(value) if math.isfinite(value) else default
-
-
-def _cm_s(value_m_s: float) -> int:
-    return max(-32768, min(32767, round(value_m_s * 100)))

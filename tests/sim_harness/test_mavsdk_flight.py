@@ -66,6 +66,15 @@ def fence_with_exclusion_on_the_square(*, include_home: bool = True):
     return items
 
 
+async def airborne(session, mode: str) -> ActionAsync:
+    """Arm, take off with mavsdk's default altitude and wait until the climb is over (in `mode`)."""
+    action = ActionAsync(session.system)
+    await action.arm()
+    await action.takeoff()
+    await session.vehicle.wait_until(lambda v: v.mode == mode and v.position[2] > HOME_ALT + 1, timeout_s=10)
+    return action
+
+
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_arm_and_start_flies_every_waypoint_in_order_and_lands(autopilot):
     ardupilot = autopilot == "ardupilot"
@@ -142,12 +151,7 @@ def test_takeoff_then_rtl_lands_at_home():
     async def scenario():
         async with mavsdk_session(speedup=SPEEDUP) as session:
             vehicle = session.vehicle
-            action = ActionAsync(session.system)
-            await action.arm()
-            await action.takeoff()
-            await vehicle.wait_until(
-                lambda v: v.mode == "HOLD" and v.position[2] > HOME_ALT + 2, timeout_s=10
-            )
+            action = await airborne(session, "HOLD")
             await action.return_to_launch()
             await vehicle.wait_until(lambda v: not v.armed, timeout_s=20)
             assert vehicle.position[2] == pytest.approx(HOME_ALT)
@@ -163,10 +167,7 @@ def test_goto_location_flies_there_and_holds(autopilot):
     async def scenario():
         async with mavsdk_session(autopilot=autopilot, speedup=SPEEDUP) as session:
             vehicle = session.vehicle
-            action = ActionAsync(session.system)
-            await action.arm()
-            await action.takeoff()
-            await vehicle.wait_until(lambda v: v.position[2] > HOME_ALT + 1, timeout_s=10)
+            action = await airborne(session, "GUIDED" if autopilot == "ardupilot" else "HOLD")
             await action.goto_location(*target, 0.0)
             await vehicle.wait_until(lambda v: passes_in_order(v.track, [target]), timeout_s=10)
             assert vehicle.mode == ("GUIDED" if autopilot == "ardupilot" else "HOLD")
@@ -179,12 +180,7 @@ def test_set_position_target_moves_an_ardupilot_vehicle_in_guided():
     async def scenario():
         async with mavsdk_session(autopilot="ardupilot", speedup=SPEEDUP) as session:
             vehicle = session.vehicle
-            action = ActionAsync(session.system)
-            await action.arm()
-            await action.takeoff()
-            await vehicle.wait_until(
-                lambda v: v.mode == "GUIDED" and v.position[2] > HOME_ALT + 1, timeout_s=10
-            )
+            await airborne(session, "GUIDED")
             target = (HOME_LAT - 0.0005, HOME_LON + 0.0005, HOME_ALT + 12.0)
             with PymavlinkGcs(vehicle.address) as gcs:
                 gcs.link.mav.set_position_target_global_int_send(
