@@ -107,14 +107,54 @@ def as_polygonal(obj: Any, what: str) -> Polygon | MultiPolygon:
 
 
 def as_obstacles(obstacles: Iterable[Any]) -> list[Polygon | MultiPolygon]:
-    """Every obstacle validated; errors name the obstacle by its 0-based index."""
+    """Every obstacle validated; errors name the obstacle by its 0-based index.
+
+    Vertex lists are converted and validated in one vectorised batch; anything unusual (shapely
+    input, or a batch that fails) goes through ``as_polygonal`` one by one for a precise message.
+    """
     if isinstance(obstacles, BaseGeometry):
         obstacles = list(getattr(obstacles, "geoms", [obstacles]))
     try:
         items: Sequence[Any] = list(obstacles)
     except TypeError as exc:
         raise InvalidGeometryError("obstacles must be an iterable of polygons") from exc
-    return [as_polygonal(obj, f"obstacle {i}") for i, obj in enumerate(items)]
+    result: list[Any] = [None] * len(items)
+    batch, arrays = [], []
+    for i, obj in enumerate(items):
+        if isinstance(obj, BaseGeometry):
+            result[i] = as_polygonal(obj, f"obstacle {i}")
+            continue
+        try:
+            arr = np.asarray(obj, dtype=float)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 3:
+            result[i] = as_polygonal(obj, f"obstacle {i}")
+            continue
+        batch.append(i)
+        arrays.append(arr)
+    if batch:
+        for i, poly in zip(batch, _batch_polygons(arrays), strict=True):
+            result[i] = poly if poly is not None else as_polygonal(items[i], f"obstacle {i}")
+    return result
+
+
+def _batch_polygons(arrays: list[np.ndarray]) -> list[Polygon | None]:
+    """Valid polygons from vertex arrays, with None where one needs the careful path."""
+    sizes = np.array([len(a) for a in arrays])
+    coords = np.concatenate(arrays)
+    finite = np.logical_and.reduceat(np.isfinite(coords).all(axis=1), np.cumsum(sizes) - sizes)
+    if not finite.all():
+        return [None] * len(arrays)
+    try:
+        owner = np.repeat(np.arange(len(arrays)), sizes)
+        polys = shapely.polygons(shapely.linearrings(coords, indices=owner))
+    except (shapely.errors.GEOSException, ValueError):
+        return [None] * len(arrays)
+    good = shapely.area(shapely.convex_hull(polys)) > 0
+    good &= shapely.is_valid(polys) & (shapely.area(polys) > 0)
+    polys = shapely.remove_repeated_points(polys)
+    return [p if ok else None for p, ok in zip(polys, good, strict=True)]
 
 
 def inflate(geoms: np.ndarray, margin: float) -> np.ndarray:

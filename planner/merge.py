@@ -35,7 +35,14 @@ class Blocked:
 
 def _groups(geoms: np.ndarray) -> list[list[int]]:
     """Indices of geometries that intersect, transitively (union-find over STRtree pairs)."""
-    parent = list(range(len(geoms)))
+    n = len(geoms)
+    if not n:
+        return []
+    pairs = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+    pairs = pairs[:, pairs[0] < pairs[1]]
+    if not pairs.shape[1]:
+        return [[i] for i in range(n)]
+    parent = list(range(n))
 
     def find(i: int) -> int:
         while parent[i] != i:
@@ -43,14 +50,12 @@ def _groups(geoms: np.ndarray) -> list[list[int]]:
             i = parent[i]
         return i
 
-    if len(geoms):
-        pairs = shapely.STRtree(geoms).query(geoms, predicate="intersects")
-        for i, j in pairs[:, pairs[0] < pairs[1]].T:
-            ri, rj = find(int(i)), find(int(j))
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
+    for i, j in pairs.T.tolist():
+        ri, rj = find(i), find(j)
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
     groups: dict[int, list[int]] = {}
-    for i in range(len(geoms)):
+    for i in range(n):
         groups.setdefault(find(i), []).append(i)
     return list(groups.values())
 
@@ -113,16 +118,27 @@ def _node(geom: BaseGeometry) -> BaseGeometry:
     return shapely.buffer(geom, 0.0)
 
 
+def _is_simple(geoms: np.ndarray) -> np.ndarray:
+    """True for plain polygons without holes: they cannot pinch themselves."""
+    return (shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+
+
 def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tuple[int, ...]]]:
     """Disjoint blocked regions without pinches, each with the inputs it holds."""
-    pieces = list(inflated)
+    pieces = np.asarray(inflated, dtype=object)
     owners: list[tuple[int, ...]] = [(i,) for i in range(len(pieces))]
     for _ in range(MAX_ROUNDS):
         entities, members, seals, seal_owners = [], [], [], []
-        for group in _groups(np.asarray(pieces, dtype=object)):
-            geom = shapely.union_all([pieces[i] for i in group]) if len(group) > 1 else pieces[group[0]]
-            if len(group) == 1 and (len(shapely.get_rings(geom)) > 1):
-                geom = _node(geom)
+        groups = _groups(pieces)
+        singles = np.array([g[0] for g in groups if len(g) == 1], dtype=np.intp)
+        simple = singles[_is_simple(pieces[singles])] if len(singles) else singles
+        entities += list(pieces[simple])
+        members += [owners[i] for i in simple]
+        plain = set(simple.tolist())
+        for group in groups:
+            if len(group) == 1 and group[0] in plain:
+                continue
+            geom = shapely.union_all(pieces[group]) if len(group) > 1 else _node(pieces[group[0]])
             owner = tuple(sorted({m for i in group for m in owners[i]}))
             new = _seals(geom, free_inside=False)
             seals += new
@@ -131,7 +147,7 @@ def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tup
             members.append(owner)
         if not seals:
             return entities, members
-        pieces = entities + seals
+        pieces = np.asarray(entities + seals, dtype=object)
         owners = members + seal_owners
     raise AssertionError("pinch sealing did not settle")  # pragma: no cover
 
@@ -144,10 +160,12 @@ def merge(inflated: np.ndarray, fence: BaseGeometry | None) -> Blocked:
     region = fence
     region_members: set[int] = set()
     for _ in range(MAX_ROUNDS):
-        inside = [k for k, e in enumerate(entities) if region.intersects(e)]
+        arr = np.asarray(entities, dtype=object)
+        inside = np.flatnonzero(shapely.intersects(region, arr)) if len(arr) else np.zeros(0, np.intp)
         edge = shapely.boundary(region)
-        touching = [k for k in inside if edge.intersects(entities[k])]
-        entities_left = [k for k in inside if k not in touching]
+        meets_edge = shapely.intersects(edge, arr[inside]) if len(inside) else np.zeros(0, bool)
+        touching = inside[meets_edge].tolist()
+        entities_left = inside[~meets_edge].tolist()
         if touching:
             region = shapely.difference(region, shapely.union_all([entities[k] for k in touching]))
             for k in touching:

@@ -5,7 +5,9 @@ must be tangent at both ends (bitangent), the path must stay taut at the node (i
 the obstacle corner it touches) — and sorted by their A* key. The heap holds one entry per settled node
 pointing at its next unexamined candidate, so visibility is tested only for the candidates the search
 actually reaches, one segment at a time, in key order. With a consistent heuristic the first visible
-candidate popped for a node fixes that node's distance, so it is settled at once.
+candidate popped for a node fixes that node's distance, so it is settled at once. Visibility is
+evaluated in small, growing batches of a queue's next candidates (one vectorised call each, against only
+the edge chunks within reach), and the answers are kept for when the search gets there.
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ import itertools
 
 import numpy as np
 
-from planner.visibility import Active
+from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
+
+FIRST_BATCH = 4
+MAX_BATCH = 64
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -25,6 +30,20 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
     """True where o1 and o2 are not strictly on opposite sides (beyond ``tol``)."""
     return ~(((o1 > tol) & (o2 < -tol)) | ((o1 < -tol) & (o2 > tol)))
+
+
+class _Queue:
+    """The candidate successors of one settled node, in key order, with cached visibility."""
+
+    __slots__ = ("batch", "chunk_dist", "chunk_order", "ids", "keys", "status")
+
+    def __init__(self, keys: np.ndarray, ids: np.ndarray, chunk_order: np.ndarray, chunk_dist: np.ndarray):
+        self.keys = keys
+        self.ids = ids
+        self.status = np.full(len(ids), UNKNOWN, dtype=np.int8)
+        self.chunk_order = chunk_order
+        self.chunk_dist = chunk_dist
+        self.batch = FIRST_BATCH
 
 
 def shortest_path(
@@ -45,7 +64,7 @@ def shortest_path(
     settled = np.zeros(n + 2, dtype=bool)
     heap: list[tuple[float, int, int, int]] = []
     counter = itertools.count()
-    queues: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    queues: dict[int, _Queue] = {}
 
     def settle(v: int, dist: float, via: int) -> None:
         settled[v] = True
@@ -83,19 +102,31 @@ def shortest_path(
         if not len(ids):
             return
         order = np.argsort(keys, kind="stable")
-        queues[v] = (keys[order], ids[order])
+        chunk_order, chunk_dist = active.chunks_by_distance(a)
+        queues[v] = _Queue(keys[order], ids[order], chunk_order, chunk_dist)
         heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
+
+    def status_of(v: int, queue: _Queue, k: int) -> int:
+        if queue.status[k] == UNKNOWN:
+            span = np.arange(k, min(k + queue.batch, len(queue.ids)))
+            span = span[(queue.status[span] == UNKNOWN) & ~settled[queue.ids[span]]]
+            span = np.union1d(span, [k])
+            queue.batch = min(2 * queue.batch, MAX_BATCH)
+            ends = pos[queue.ids[span]]
+            queue.status[span] = active.fan_status(pos[v], ends, queue.chunk_order, queue.chunk_dist)
+        if queue.status[k] == DEGENERATE:
+            exact = active.exact_visible(pos[v], pos[queue.ids[k]])
+            queue.status[k] = VISIBLE if exact else BLOCKED
+        return int(queue.status[k])
 
     settle(s_id, 0.0, -1)
     while heap:
         _, _, v, k = heapq.heappop(heap)
-        keys, ids = queues[v]
-        x = int(ids[k])
-        if k + 1 < len(ids):
-            heapq.heappush(heap, (float(keys[k + 1]), next(counter), v, k + 1))
-        if settled[x]:
-            continue
-        if not active.visible(pos[v], pos[x]):
+        queue = queues[v]
+        x = int(queue.ids[k])
+        if k + 1 < len(queue.ids):
+            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), v, k + 1))
+        if settled[x] or status_of(v, queue, k) == BLOCKED:
             continue
         if x == g_id:
             parent[x] = v

@@ -17,10 +17,10 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from planner.merge import Blocked, oriented_rings
+from planner.merge import Blocked
 
 CHUNK = 8
-VISIBLE, BLOCKED, DEGENERATE = 0, 1, 2
+UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,43 +43,45 @@ class Scene:
     chunk_stop: np.ndarray
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
+    chunk_scale: float  # a typical chunk size: the first ring radius of the staged test
+
+
+def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Open ring coordinates of all ``geoms`` (free space on the left), their ring and geometry ids."""
+    parts, part_geom = shapely.get_parts(geoms, return_index=True)
+    parts = shapely.orient_polygons(parts, exterior_cw=not free_inside)
+    rings, ring_part = shapely.get_rings(parts, return_index=True)
+    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
+    closing = np.append(coord_ring[1:] != coord_ring[:-1], True) if len(coord_ring) else np.zeros(0, bool)
+    return coords[~closing], coord_ring[~closing], part_geom[ring_part]
 
 
 def build_scene(blocked: Blocked) -> Scene:
     """Arrays for ``blocked`` (built once per configuration space)."""
-    rings: list[np.ndarray] = []
-    ring_entity: list[int] = []
-    for k, geom in enumerate(blocked.entities):
-        for ring in oriented_rings(geom, free_inside=False):
-            rings.append(ring)
-            ring_entity.append(k)
+    entities = _object_array(blocked.entities)
+    coords, ring, ring_geom = _ring_arrays(entities, free_inside=False)
     if blocked.region is not None and not blocked.region.is_empty:
-        for ring in oriented_rings(blocked.region, free_inside=True):
-            rings.append(ring)
-            ring_entity.append(len(blocked.entities))
-    if rings:
-        vertex = np.concatenate(rings)
-        prev = np.concatenate([np.roll(r, 1, axis=0) for r in rings])
-        nxt = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
-        sizes = np.array([len(r) for r in rings])
-        vertex_entity = np.repeat(np.array(ring_entity), sizes)
-    else:
-        vertex = prev = nxt = np.zeros((0, 2))
-        sizes = np.zeros(0, dtype=int)
-        vertex_entity = np.zeros(0, dtype=int)
-    turn = _cross(vertex - prev, nxt - vertex)
-    nodes = np.flatnonzero(turn < 0.0)
+        rc, rr, _ = _ring_arrays(_object_array((blocked.region,)), free_inside=True)
+        offset = int(ring.max()) + 1 if len(ring) else 0
+        coords = np.concatenate([coords, rc])
+        ring = np.concatenate([ring, rr + offset])
+        ring_geom = np.concatenate([ring_geom, np.full(int(rr.max()) + 1 if len(rr) else 0, len(entities))])
+    m = len(coords)
+    sizes = np.bincount(ring, minlength=len(ring_geom)) if m else np.zeros(0, dtype=np.intp)
+    first = np.cumsum(sizes) - sizes
+    local = np.arange(m) - first[ring] if m else np.zeros(0, dtype=np.intp)
+    nxt_id = first[ring] + (local + 1) % np.maximum(sizes[ring], 1)
+    prev_id = first[ring] + (local - 1) % np.maximum(sizes[ring], 1)
+    vertex = coords.reshape(-1, 2)
+    nxt = vertex[nxt_id]
+    prev = vertex[prev_id]
+    vertex_entity = ring_geom[ring] if m else np.zeros(0, dtype=np.intp)
+    nodes = np.flatnonzero(_cross(vertex - prev, nxt - vertex) < 0.0)
     # chunks: runs of up to CHUNK consecutive edges of one ring
-    starts, stops = [], []
-    offset = 0
-    for size in sizes:
-        for s in range(0, int(size), CHUNK):
-            starts.append(offset + s)
-            stops.append(offset + min(s + CHUNK, int(size)))
-        offset += int(size)
-    chunk_start = np.array(starts, dtype=np.intp)
-    chunk_stop = np.array(stops, dtype=np.intp)
-    if len(starts):
+    if m:
+        key = ring * (int(sizes.max()) // CHUNK + 1) + local // CHUNK
+        chunk_start = np.flatnonzero(np.append(True, key[1:] != key[:-1]))
+        chunk_stop = np.append(chunk_start[1:], m)
         lo = np.minimum(vertex, nxt)
         hi = np.maximum(vertex, nxt)
         box = np.column_stack(
@@ -90,14 +92,15 @@ def build_scene(blocked: Blocked) -> Scene:
                 np.maximum.reduceat(hi[:, 1], chunk_start),
             ]
         )
-        chunk_entity = vertex_entity[chunk_start]
+        scale = float(np.median(np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]))) * 2.0 + 1e-9
     else:
+        chunk_start = chunk_stop = np.zeros(0, dtype=np.intp)
         box = np.zeros((0, 4))
-        chunk_entity = np.zeros(0, dtype=int)
+        scale = 1.0
     return Scene(
-        entities=_object_array(blocked.entities),
+        entities=entities,
         region=blocked.region,
-        tree=shapely.STRtree(list(blocked.entities)),
+        tree=shapely.STRtree(entities),
         vertex=vertex,
         prev=prev,
         next=nxt,
@@ -106,8 +109,9 @@ def build_scene(blocked: Blocked) -> Scene:
         nodes=nodes,
         chunk_start=chunk_start,
         chunk_stop=chunk_stop,
-        chunk_entity=chunk_entity,
+        chunk_entity=vertex_entity[chunk_start],
         chunk_box=box,
+        chunk_scale=scale,
     )
 
 
@@ -137,59 +141,110 @@ class Active:
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
 
-    def segment_status(self, a: np.ndarray, b: np.ndarray) -> int:
-        """VISIBLE, BLOCKED or DEGENERATE for the segment a-b against the active edges."""
+    def chunks_by_distance(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Active chunk indices sorted by the distance of their box from ``a``, and those distances."""
         box = self.chunk_box
-        lo = np.minimum(a, b) - self.tol
-        hi = np.maximum(a, b) + self.tol
-        hit = (box[:, 0] <= hi[0]) & (box[:, 2] >= lo[0]) & (box[:, 1] <= hi[1]) & (box[:, 3] >= lo[1])
-        idx = np.flatnonzero(hit)
-        if not len(idx):
-            return VISIBLE
-        d = b - a
-        dlen = float(np.hypot(d[0], d[1]))
-        box = box[idx]
-        ty0 = d[0] * (box[:, 1] - a[1])
-        ty1 = d[0] * (box[:, 3] - a[1])
-        tx0 = d[1] * (box[:, 0] - a[0])
-        tx1 = d[1] * (box[:, 2] - a[0])
+        dx = np.maximum(np.maximum(box[:, 0] - a[0], a[0] - box[:, 2]), 0.0)
+        dy = np.maximum(np.maximum(box[:, 1] - a[1], a[1] - box[:, 3]), 0.0)
+        dist = np.hypot(dx, dy)
+        order = np.argsort(dist)
+        return order, dist[order]
+
+    def fan_status(
+        self, a: np.ndarray, ends: np.ndarray, chunk_order: np.ndarray, chunk_dist: np.ndarray
+    ) -> np.ndarray:
+        """VISIBLE, BLOCKED or DEGENERATE for each segment from ``a`` to a row of ``ends``.
+
+        ``chunk_order`` / ``chunk_dist`` are the active chunks sorted by distance from ``a``. Chunks
+        are tested ring by ring outwards (doubling radii), and segments already blocked drop out, so
+        the many segments that a nearby obstacle blocks never meet the far edges.
+        """
+        status = np.full(len(ends), VISIBLE, dtype=np.int8)
+        lengths = np.hypot(*(ends - a).T)
+        reach = float(np.max(lengths, initial=0.0)) + self.tol
+        stop = int(np.searchsorted(chunk_dist, reach, side="right"))
+        begin = 0
+        radius = self.scene.chunk_scale
+        todo = np.arange(len(ends))
+        while begin < stop and len(todo):
+            end = min(stop, int(np.searchsorted(chunk_dist, radius, side="right")))
+            if end > begin:
+                part = self._fan_stage(a, ends[todo], chunk_order[begin:end])
+                status[todo] = np.maximum(status[todo], part)
+                todo = todo[(part != BLOCKED) & (lengths[todo] + self.tol >= radius)]
+                begin = end
+            radius *= 2.0
+        return status
+
+    def _fan_stage(self, a: np.ndarray, ends: np.ndarray, chunks: np.ndarray) -> np.ndarray:
+        """The status of each segment from ``a`` to a row of ``ends`` against the chunks listed."""
+        count_segments = len(ends)
+        status = np.full(count_segments, VISIBLE, dtype=np.int8)
+        if not len(chunks) or not count_segments:
+            return status
+        tol = self.tol
+        box = self.chunk_box[chunks]
+        lo = np.minimum(a, ends) - tol
+        hi = np.maximum(a, ends) + tol
+        hit = (
+            (box[None, :, 0] <= hi[:, None, 0])
+            & (box[None, :, 2] >= lo[:, None, 0])
+            & (box[None, :, 1] <= hi[:, None, 1])
+            & (box[None, :, 3] >= lo[:, None, 1])
+        )
+        seg, col = np.nonzero(hit)
+        if not len(seg):
+            return status
+        d = ends - a
+        dlen = np.hypot(d[:, 0], d[:, 1])
+        band = tol * dlen
+        bx = box[col]
+        dx, dy = d[seg, 0], d[seg, 1]
+        ty0 = dx * (bx[:, 1] - a[1])
+        ty1 = dx * (bx[:, 3] - a[1])
+        tx0 = dy * (bx[:, 0] - a[0])
+        tx1 = dy * (bx[:, 2] - a[0])
         low = np.minimum(ty0, ty1) - np.maximum(tx0, tx1)
         high = np.maximum(ty0, ty1) - np.minimum(tx0, tx1)
-        band = self.tol * dlen
-        idx = idx[(low <= band) & (high >= -band)]
-        if not len(idx):
-            return VISIBLE
-        start = self.chunk_start[idx]
-        count = self.chunk_stop[idx] - start
+        keep = (low <= band[seg]) & (high >= -band[seg])
+        seg, col = seg[keep], chunks[col[keep]]
+        if not len(seg):
+            return status
+        start = self.chunk_start[col]
+        count = self.chunk_stop[col] - start
         total = int(count.sum())
         edges = np.repeat(start - np.cumsum(count) + count, count) + np.arange(total)
+        seg = np.repeat(seg, count)
         scene = self.scene
         p = scene.vertex[edges]
         q = scene.next[edges]
         e = q - p
-        s1 = _sign(_cross(d, p - a), band)
-        s2 = _sign(_cross(d, q - a), band)
-        etol = self.tol * scene.edge_length[edges]
+        b = ends[seg]
+        ds = d[seg]
+        bs = band[seg]
+        s1 = _sign(_cross(ds, p - a), bs)
+        s2 = _sign(_cross(ds, q - a), bs)
+        etol = tol * scene.edge_length[edges]
         s3 = _sign(_cross(e, a - p), etol)
         s4 = _sign(_cross(e, b - p), etol)
-        if np.any((s1 * s2 < 0) & (s3 * s4 < 0)):
-            return BLOCKED
-        touch = (s1 * s2 <= 0) & (s3 * s4 <= 0)
-        if not touch.any():
-            return VISIBLE
-        incident = (
-            np.all(p == a, axis=1) | np.all(q == a, axis=1) | np.all(p == b, axis=1) | np.all(q == b, axis=1)
-        )
-        touch &= ~incident
-        collinear = (s1 == 0) & (s2 == 0)
-        if collinear.any():
-            dd = dlen * dlen
-            tp = ((p - a) @ d) / dd
-            tq = ((q - a) @ d) / dd
-            lead = self.tol / max(dlen, self.tol)
-            overlap = (np.maximum(tp, tq) > lead) & (np.minimum(tp, tq) < 1.0 - lead)
-            touch &= ~collinear | overlap
-        return DEGENERATE if touch.any() else VISIBLE
+        m12 = s1 * s2
+        m34 = s3 * s4
+        blocked = np.bincount(seg[(m12 < 0) & (m34 < 0)], minlength=count_segments) > 0
+        touch = (m12 <= 0) & (m34 <= 0) & ~blocked[seg]
+        if touch.any():
+            at_a = np.all(p == a, axis=1) | np.all(q == a, axis=1)
+            touch &= ~(at_a | np.all(p == b, axis=1) | np.all(q == b, axis=1))
+            collinear = touch & (s1 == 0) & (s2 == 0)
+            if collinear.any():
+                dd = dlen[seg] ** 2
+                tp = np.einsum("ij,ij->i", p - a, ds) / dd
+                tq = np.einsum("ij,ij->i", q - a, ds) / dd
+                lead = tol / np.maximum(dlen[seg], tol)
+                overlap = (np.maximum(tp, tq) > lead) & (np.minimum(tp, tq) < 1.0 - lead)
+                touch &= ~collinear | overlap
+            status[np.bincount(seg[touch], minlength=count_segments) > 0] = DEGENERATE
+        status[blocked] = BLOCKED
+        return status
 
     def exact_visible(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Shapely's exact answer: the segment meets no active blocked interior and stays in the fence."""
@@ -200,13 +255,6 @@ class Active:
         if len(near) and np.any(shapely.relate_pattern(seg, scene.entities[near], "T********")):
             return False
         return scene.region is None or bool(scene.region.covers(seg))
-
-    def visible(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """True when the segment a-b is collision-free among the active geometry."""
-        status = self.segment_status(a, b)
-        if status == DEGENERATE:
-            return self.exact_visible(a, b)
-        return status == VISIBLE
 
 
 def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
