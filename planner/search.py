@@ -55,6 +55,7 @@ def shortest_path(
     n = len(nodes)
     s_id, g_id = n, n + 1
     pos = np.concatenate([scene.vertex[nodes], start[None, :], goal[None, :]])
+    vid = np.append(nodes, [-1, -1])
     prev = scene.prev[nodes]
     nxt = scene.next[nodes]
     h = np.hypot(*(pos - goal).T) if heuristic else np.zeros(n + 2)
@@ -113,7 +114,9 @@ def shortest_path(
             span = np.union1d(span, [k])
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             ends = pos[queue.ids[span]]
-            queue.status[span] = active.fan_status(pos[v], ends, queue.chunk_order, queue.chunk_dist)
+            queue.status[span] = active.fan_status(
+                pos[v], int(vid[v]), ends, vid[queue.ids[span]], queue.chunk_order, queue.chunk_dist
+            )
         if queue.status[k] == DEGENERATE:
             exact = active.exact_visible(pos[v], pos[queue.ids[k]])
             queue.status[k] = VISIBLE if exact else BLOCKED

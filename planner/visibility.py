@@ -20,6 +20,7 @@ from shapely.geometry.base import BaseGeometry
 from planner.merge import Blocked
 
 CHUNK = 8
+RING_GROWTH = 4.0
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
 
@@ -36,6 +37,7 @@ class Scene:
     vertex: np.ndarray  # (M, 2)
     prev: np.ndarray  # (M, 2) coordinates of the previous vertex of the ring
     next: np.ndarray  # (M, 2) coordinates of the next vertex (edge end)
+    next_id: np.ndarray  # (M,) id of the next vertex
     vertex_entity: np.ndarray  # (M,)
     edge_length: np.ndarray  # (M,)
     nodes: np.ndarray  # vertex ids of convex blocked corners
@@ -104,6 +106,7 @@ def build_scene(blocked: Blocked) -> Scene:
         vertex=vertex,
         prev=prev,
         next=nxt,
+        next_id=nxt_id,
         vertex_entity=vertex_entity,
         edge_length=np.hypot(*(nxt - vertex).T),
         nodes=nodes,
@@ -123,10 +126,6 @@ def _object_array(items: tuple[BaseGeometry, ...]) -> np.ndarray:
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
-def _sign(value: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
-    return (value > tol).astype(np.int8) - (value < -tol).astype(np.int8)
 
 
 @dataclass(frozen=True, slots=True)
@@ -151,16 +150,24 @@ class Active:
         return order, dist[order]
 
     def fan_status(
-        self, a: np.ndarray, ends: np.ndarray, chunk_order: np.ndarray, chunk_dist: np.ndarray
+        self,
+        a: np.ndarray,
+        a_id: int,
+        ends: np.ndarray,
+        end_ids: np.ndarray,
+        chunk_order: np.ndarray,
+        chunk_dist: np.ndarray,
     ) -> np.ndarray:
         """VISIBLE, BLOCKED or DEGENERATE for each segment from ``a`` to a row of ``ends``.
 
-        ``chunk_order`` / ``chunk_dist`` are the active chunks sorted by distance from ``a``. Chunks
-        are tested ring by ring outwards (doubling radii), and segments already blocked drop out, so
-        the many segments that a nearby obstacle blocks never meet the far edges.
+        ``a_id`` / ``end_ids`` are the vertex ids of the endpoints (-1 for start and goal), so the
+        edges that merely touch them at their own corner are recognised. ``chunk_order`` /
+        ``chunk_dist`` are the active chunks sorted by distance from ``a``. Chunks are tested ring by
+        ring outwards, and segments already blocked drop out, so the many segments that a nearby
+        obstacle blocks never meet the far edges.
         """
         status = np.full(len(ends), VISIBLE, dtype=np.int8)
-        lengths = np.hypot(*(ends - a).T)
+        lengths = np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1])
         reach = float(np.max(lengths, initial=0.0)) + self.tol
         stop = int(np.searchsorted(chunk_dist, reach, side="right"))
         begin = 0
@@ -169,77 +176,65 @@ class Active:
         while begin < stop and len(todo):
             end = min(stop, int(np.searchsorted(chunk_dist, radius, side="right")))
             if end > begin:
-                part = self._fan_stage(a, ends[todo], chunk_order[begin:end])
+                part = self._fan_stage(a, a_id, ends[todo], end_ids[todo], chunk_order[begin:end])
                 status[todo] = np.maximum(status[todo], part)
                 todo = todo[(part != BLOCKED) & (lengths[todo] + self.tol >= radius)]
                 begin = end
-            radius *= 2.0
+            radius *= RING_GROWTH
         return status
 
-    def _fan_stage(self, a: np.ndarray, ends: np.ndarray, chunks: np.ndarray) -> np.ndarray:
+    def _fan_stage(
+        self, a: np.ndarray, a_id: int, ends: np.ndarray, end_ids: np.ndarray, chunks: np.ndarray
+    ) -> np.ndarray:
         """The status of each segment from ``a`` to a row of ``ends`` against the chunks listed."""
         count_segments = len(ends)
         status = np.full(count_segments, VISIBLE, dtype=np.int8)
-        if not len(chunks) or not count_segments:
-            return status
         tol = self.tol
         box = self.chunk_box[chunks]
-        lo = np.minimum(a, ends) - tol
-        hi = np.maximum(a, ends) + tol
+        ax, ay = float(a[0]), float(a[1])
+        ex, ey = ends[:, 0], ends[:, 1]
         hit = (
-            (box[None, :, 0] <= hi[:, None, 0])
-            & (box[None, :, 2] >= lo[:, None, 0])
-            & (box[None, :, 1] <= hi[:, None, 1])
-            & (box[None, :, 3] >= lo[:, None, 1])
+            (box[None, :, 0] <= np.maximum(ex, ax)[:, None] + tol)
+            & (box[None, :, 2] >= np.minimum(ex, ax)[:, None] - tol)
+            & (box[None, :, 1] <= np.maximum(ey, ay)[:, None] + tol)
+            & (box[None, :, 3] >= np.minimum(ey, ay)[:, None] - tol)
         )
         seg, col = np.nonzero(hit)
         if not len(seg):
             return status
-        d = ends - a
-        dlen = np.hypot(d[:, 0], d[:, 1])
-        band = tol * dlen
-        bx = box[col]
-        dx, dy = d[seg, 0], d[seg, 1]
-        ty0 = dx * (bx[:, 1] - a[1])
-        ty1 = dx * (bx[:, 3] - a[1])
-        tx0 = dy * (bx[:, 0] - a[0])
-        tx1 = dy * (bx[:, 2] - a[0])
-        low = np.minimum(ty0, ty1) - np.maximum(tx0, tx1)
-        high = np.maximum(ty0, ty1) - np.minimum(tx0, tx1)
-        keep = (low <= band[seg]) & (high >= -band[seg])
-        seg, col = seg[keep], chunks[col[keep]]
-        if not len(seg):
-            return status
+        col = chunks[col]
         start = self.chunk_start[col]
         count = self.chunk_stop[col] - start
-        total = int(count.sum())
-        edges = np.repeat(start - np.cumsum(count) + count, count) + np.arange(total)
+        edges = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
         seg = np.repeat(seg, count)
         scene = self.scene
-        p = scene.vertex[edges]
-        q = scene.next[edges]
-        e = q - p
-        b = ends[seg]
-        ds = d[seg]
-        bs = band[seg]
-        s1 = _sign(_cross(ds, p - a), bs)
-        s2 = _sign(_cross(ds, q - a), bs)
+        px, py = scene.vertex[edges, 0], scene.vertex[edges, 1]
+        qx, qy = scene.next[edges, 0], scene.next[edges, 1]
+        dx, dy = ex - ax, ey - ay
+        band = (tol * np.hypot(dx, dy))[seg]
+        dx, dy, bx, by = dx[seg], dy[seg], ex[seg], ey[seg]
+        o1 = dx * (py - ay) - dy * (px - ax)
+        o2 = dx * (qy - ay) - dy * (qx - ax)
+        ux, uy = qx - px, qy - py
+        o3 = ux * (ay - py) - uy * (ax - px)
+        o4 = ux * (by - py) - uy * (bx - px)
         etol = tol * scene.edge_length[edges]
-        s3 = _sign(_cross(e, a - p), etol)
-        s4 = _sign(_cross(e, b - p), etol)
-        m12 = s1 * s2
-        m34 = s3 * s4
-        blocked = np.bincount(seg[(m12 < 0) & (m34 < 0)], minlength=count_segments) > 0
-        touch = (m12 <= 0) & (m34 <= 0) & ~blocked[seg]
+        lo12, hi12 = np.minimum(o1, o2), np.maximum(o1, o2)
+        lo34, hi34 = np.minimum(o3, o4), np.maximum(o3, o4)
+        proper = (lo12 < -band) & (hi12 > band) & (lo34 < -etol) & (hi34 > etol)
+        blocked = np.bincount(seg[proper], minlength=count_segments) > 0
+        touch = (lo12 <= band) & (hi12 >= -band) & (lo34 <= etol) & (hi34 >= -etol)
+        touch &= ~blocked[seg]
         if touch.any():
-            at_a = np.all(p == a, axis=1) | np.all(q == a, axis=1)
-            touch &= ~(at_a | np.all(p == b, axis=1) | np.all(q == b, axis=1))
-            collinear = touch & (s1 == 0) & (s2 == 0)
+            nid = scene.next_id[edges]
+            bid = end_ids[seg]
+            touch &= (edges != a_id) & (nid != a_id) & (edges != bid) & (nid != bid)
+            collinear = touch & (np.abs(o1) <= band) & (np.abs(o2) <= band)
             if collinear.any():
-                dd = dlen[seg] ** 2
-                tp = np.einsum("ij,ij->i", p - a, ds) / dd
-                tq = np.einsum("ij,ij->i", q - a, ds) / dd
-                lead = tol / np.maximum(dlen[seg], tol)
+                dd = dx * dx + dy * dy
+                tp = ((px - ax) * dx + (py - ay) * dy) / dd
+                tq = ((qx - ax) * dx + (qy - ay) * dy) / dd
+                lead = tol / np.maximum(np.sqrt(dd), tol)
                 overlap = (np.maximum(tp, tq) > lead) & (np.minimum(tp, tq) < 1.0 - lead)
                 touch &= ~collinear | overlap
             status[np.bincount(seg[touch], minlength=count_segments) > 0] = DEGENERATE
