@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
 
-FIRST_BATCH = 4
+FIRST_BATCH = 8
 MAX_BATCH = 64
 
 
