@@ -126,11 +126,24 @@ def shortest_path(
     while heap:
         _, _, v, k = heapq.heappop(heap)
         queue = queues[v]
-        x = int(queue.ids[k])
-        if k + 1 < len(queue.ids):
-            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), v, k + 1))
-        if settled[x] or status_of(v, queue, k) == BLOCKED:
+        ids, keys, size = queue.ids, queue.keys, len(queue.ids)
+        while True:
+            # walk v's queue without heap traffic while it holds the smallest key
+            x = int(ids[k])
+            if not settled[x] and status_of(v, queue, k) != BLOCKED:
+                break
+            k += 1
+            if k == size:
+                x = -1
+                break
+            if heap and keys[k] > heap[0][0]:
+                heapq.heappush(heap, (float(keys[k]), next(counter), v, k))
+                x = -1
+                break
+        if x < 0:
             continue
+        if k + 1 < size:
+            heapq.heappush(heap, (float(keys[k + 1]), next(counter), v, k + 1))
         if x == g_id:
             parent[x] = v
             path = [x]
