@@ -62,6 +62,7 @@ def test_mavsdk_imports_our_plan_and_waypoint_files(heartbeat_vehicle):
         PlanDocument(MISSION, FENCE, RALLY, autopilot="px4", vehicle_type="copter"),
         PlanDocument(MISSION, FENCE, RALLY, autopilot="ardupilot", vehicle_type="rover"),
         PlanDocument(MISSION, Fence(), (), autopilot="px4", vehicle_type="plane"),
+        PlanDocument(None, FENCE, RALLY),
     ]
     missions = [MISSION, Mission(MISSION.items[:3], home=None)]
     imported, from_waypoints = asyncio.run(
@@ -74,7 +75,7 @@ def test_mavsdk_imports_our_plan_and_waypoint_files(heartbeat_vehicle):
     assert heartbeat_vehicle.version_requests >= 1
     for doc, data in zip(documents, imported, strict=True):
         # mavsdk's importer leaves home out of the items for either autopilot: PX4-shaped items
-        ours = mission_to_items(doc.mission, autopilot="px4")
+        ours = mission_to_items(doc.mission, autopilot="px4") if doc.mission else []
         assert_same_items(data.mission_items, ours, fields=(*FIELDS, "current", "autocontinue"))
         # fence and rally: mavsdk marks the first item current and clears autocontinue; positions, commands,
         # params and frames must agree
