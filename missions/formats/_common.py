@@ -67,7 +67,7 @@ def require(obj: dict[str, Any], key: str, file: str | None, where: str) -> Any:
 def read_text(path: PathLike) -> str:
     """The file's text, or a `MissionFormatError` naming the file."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")  # tolerate a byte-order mark (Windows tools)
     except UnicodeDecodeError as exc:
         raise MissionFormatError(
             str(path), "", f"not UTF-8 text ({exc.reason} at byte {exc.start})"

@@ -230,8 +230,16 @@ def _read_feature(feature: Any, collected: _Collected, file: str | None, where: 
         raise MissionFormatError(file, f"{where}.type", f'expected "Feature", got {feature.get("type")!r}')
     properties = feature.get("properties") or {}
     properties = mapping(properties, file, f"{where}.properties")
-    geometry = mapping(require(feature, "geometry", file, where), file, f"{where}.geometry")
+    if require(feature, "geometry", file, where) is None:
+        return  # an unlocated Feature (RFC 7946 3.2) says nothing about zones or routes
+    geometry = mapping(feature["geometry"], file, f"{where}.geometry")
     kind = require(geometry, "type", file, f"{where}.geometry")
+    if kind not in ("Point", "LineString", "Polygon", "MultiPolygon"):
+        raise MissionFormatError(
+            file,
+            f"{where}.geometry.type",
+            f"{kind} is not supported here (use Point, LineString, Polygon or MultiPolygon features)",
+        )
     role = properties.get("role", "exclusion" if kind != "LineString" else "path")
     if role not in ROLES:
         raise MissionFormatError(

@@ -159,6 +159,11 @@ def _f(geometry, **properties):
 SQUARE = [[8.54, 47.39], [8.55, 47.39], [8.55, 47.40], [8.54, 47.40], [8.54, 47.39]]
 
 GEOJSON_CASES = [
+    (
+        _fc(_f({"type": "GeometryCollection", "geometries": []})),
+        "features[0].geometry.type",
+        "GeometryCollection is not supported",
+    ),
     ("not json", "line 1 column 1", "Expecting value"),
     (json.dumps({"type": "Polygon", "coordinates": [SQUARE]}), "type", "expected a FeatureCollection"),
     (

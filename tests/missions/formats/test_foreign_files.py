@@ -102,3 +102,23 @@ def test_reads_a_mavproxy_fence_with_spaces_comments_and_blank_lines():
     fence = waypoints.loads(MAVPROXY_FENCE).fence
     assert fence.inclusion_polygons == (((-35.3, 149.1), (-35.3, 149.2), (-35.4, 149.2), (-35.4, 149.1)),)
     assert fence.exclusion_circles[0].radius_m == 30.0 and fence.return_point == (-35.31, 149.11)
+
+
+def test_geojson_skips_unlocated_features_and_reads_a_bom(tmp_path):
+    from missions import load_document
+
+    text = json.dumps(
+        {
+            "type": "FeatureCollection",
+            "features": [
+                {"type": "Feature", "geometry": None, "properties": {"note": "survey area, to be drawn"}},
+                {
+                    "type": "Feature",
+                    "geometry": {"type": "Point", "coordinates": [8.5, 47.3]},
+                    "properties": {"radius_m": 25},
+                },
+            ],
+        }
+    )
+    (tmp_path / "zones.geojson").write_text("\ufeff" + text, encoding="utf-8")
+    assert load_document(tmp_path / "zones.geojson").fence.exclusion_circles[0].radius_m == 25.0
