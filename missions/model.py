@@ -125,11 +125,41 @@ def _check_optional_number(value: float | None, what: str) -> float | None:
     return number
 
 
-POSITIONLESS_COMMANDS = frozenset({Command.NAV_RETURN_TO_LAUNCH, Command.DO_CHANGE_SPEED})
-"""Mission commands that carry no position and no altitude."""
+POSITIONLESS_COMMANDS = frozenset(
+    {
+        Command.NAV_RETURN_TO_LAUNCH,
+        Command.NAV_DELAY,
+        Command.CONDITION_DELAY,
+        Command.CONDITION_YAW,
+        Command.DO_CHANGE_SPEED,
+        Command.DO_SET_RELAY,
+        Command.DO_SET_SERVO,
+        Command.DO_CHANGE_ALTITUDE,
+        Command.DO_SET_ROI_NONE,
+        Command.DO_SET_CAM_TRIGG_DIST,
+        Command.DO_GRIPPER,
+        Command.IMAGE_START_CAPTURE,
+        Command.IMAGE_STOP_CAPTURE,
+        Command.VIDEO_START_CAPTURE,
+        Command.VIDEO_STOP_CAPTURE,
+        Command.DO_VTOL_TRANSITION,
+    }
+)
+"""Mission commands that carry no position and no altitude (their param5-7 are unused)."""
 
-POSITIONED_COMMANDS = frozenset({Command.NAV_WAYPOINT, Command.NAV_LOITER_UNLIM, Command.NAV_LOITER_TIME})
-"""Mission commands that need a position and an altitude."""
+POSITIONED_COMMANDS = frozenset(
+    {
+        Command.NAV_WAYPOINT,
+        Command.NAV_LOITER_UNLIM,
+        Command.NAV_LOITER_TURNS,
+        Command.NAV_LOITER_TIME,
+        Command.NAV_LOITER_TO_ALT,
+        Command.NAV_SPLINE_WAYPOINT,
+        Command.DO_SET_ROI_LOCATION,
+    }
+)
+"""Mission commands that need a position and an altitude. The others (takeoff, landing, DO_LAND_START)
+may omit the position, meaning "here"."""
 
 MISSION_COMMANDS = frozenset(Command) - {
     Command.NAV_FENCE_RETURN_POINT,
@@ -148,8 +178,8 @@ class Waypoint:
 
     `params` are MAVLink param1..param4 (None = unset, NaN on the wire). For NAV_WAYPOINT, param2 is the
     acceptance radius and lives in `acceptance_radius_m` (0 and unset both mean the autopilot default).
-    Commands without a position (RTL, DO_CHANGE_SPEED) have latitude, longitude and altitude None; a
-    NAV_TAKEOFF or NAV_LAND without a position means "here".
+    Commands without a position (RTL, DO_CHANGE_SPEED, CONDITION_*, camera and servo commands) have
+    latitude, longitude and altitude None; a NAV_TAKEOFF or NAV_LAND without a position means "here".
     """
 
     latitude_deg: float | None

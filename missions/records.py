@@ -54,15 +54,41 @@ class Frame(IntEnum):
 
 
 class Command(IntEnum):
-    """The MAV_CMD values this project reads and writes in missions, fences and rally lists."""
+    """The MAV_CMD values this project reads and writes in missions, fences and rally lists.
+
+    Mission commands whose params refer to other items (DO_JUMP) or that use param5-7 for something
+    other than a position (DO_MOUNT_CONTROL, DO_DIGICAM_CONTROL) are left out on purpose: a file or a
+    vehicle holding them is refused with a clear error rather than converted wrongly.
+    """
 
     NAV_WAYPOINT = 16
     NAV_LOITER_UNLIM = 17
+    NAV_LOITER_TURNS = 18
     NAV_LOITER_TIME = 19
     NAV_RETURN_TO_LAUNCH = 20
     NAV_LAND = 21
     NAV_TAKEOFF = 22
+    NAV_LOITER_TO_ALT = 31
+    NAV_SPLINE_WAYPOINT = 82
+    NAV_VTOL_TAKEOFF = 84
+    NAV_VTOL_LAND = 85
+    NAV_DELAY = 93
+    CONDITION_DELAY = 112
+    CONDITION_YAW = 115
     DO_CHANGE_SPEED = 178
+    DO_SET_RELAY = 181
+    DO_SET_SERVO = 183
+    DO_CHANGE_ALTITUDE = 186
+    DO_LAND_START = 189
+    DO_SET_ROI_LOCATION = 195
+    DO_SET_ROI_NONE = 197
+    DO_SET_CAM_TRIGG_DIST = 206
+    DO_GRIPPER = 211
+    IMAGE_START_CAPTURE = 2000
+    IMAGE_STOP_CAPTURE = 2001
+    VIDEO_START_CAPTURE = 2500
+    VIDEO_STOP_CAPTURE = 2501
+    DO_VTOL_TRANSITION = 3000
     NAV_FENCE_RETURN_POINT = 5000
     NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
     NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002

@@ -149,6 +149,7 @@ MISSION_ITEMS = mission_to_items(MISSION, autopilot="px4")
     ("items", "message"),
     [
         (_edit(MISSION_ITEMS, 2, command=4242), "mission item 2: unknown command 4242"),
+        (_edit(MISSION_ITEMS, 2, command=177), "mission item 2: unknown command 177"),  # DO_JUMP: refused
         (_edit(MISSION_ITEMS, 2, command=5001), "mission item 2: command NAV_FENCE_POLYGON_VERTEX_INCLUSION"),
         (_edit(MISSION_ITEMS, 2, frame=1), "mission item 2: unknown or unsupported frame 1"),
         (_edit(MISSION_ITEMS, 3, x=-950000000), "mission item 3: latitude -95.0"),
