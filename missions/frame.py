@@ -77,7 +77,9 @@ class LocalFrame:
             if abs(error) < _INVERSE_TOLERANCE_M:
                 break
             up -= error
-        return (float(lat), float(lon) if abs(float(lon)) <= 180.0 else math.remainder(float(lon), 360.0))
+        lon = float(lon)
+        return (float(lat), lon if -180.0 <= lon <= 180.0 else math.remainder(lon, 360.0))
 
     def polygon_to_local(self, vertices: tuple[LatLon, ...]) -> list[tuple[float, float]]:
+        """Each (lat, lon) vertex in metres."""
         return [self.to_local(lat, lon) for lat, lon in vertices]

@@ -1,5 +1,7 @@
 # 60 no-fly zones (44 polygons, 16 circles) scattered over a 1.4 km x 1.2 km field: a load test for
 # the planner's pruning. Generated once with a fixed seed; positions are metres east/north of home.
+# As a fence this is 227 items, more than a flight controller stores (PX4 64, ArduPilot about 84):
+# plan with it offline, or give the zones to the companion as extra obstacles.
 name: many_zones
 vehicle_type: copter
 margin_m: 5
