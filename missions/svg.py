@@ -22,6 +22,7 @@ from .geometry import LocalFence
 WIDTH_PX = 900.0
 PAD_PX = 40.0
 LEGEND_PX = 92.0
+LABEL_SPACING_PX = 16.0
 
 Point2 = tuple[float, float]
 
@@ -147,13 +148,7 @@ def render_svg(
             f'<polyline class="route" points="{canvas.points(path)}" fill="none" stroke="#1f5fd1" '
             'stroke-width="3" stroke-linejoin="round"/>'
         )
-    for index, point in enumerate(path):
-        x, y = canvas.xy(*point)
-        out.append(
-            f'<g class="waypoint"><circle cx="{x:.2f}" cy="{y:.2f}" r="7" fill="#1f5fd1" stroke="#ffffff" '
-            f'stroke-width="1.5"/><text x="{x:.2f}" y="{y + 4:.2f}" text-anchor="middle" fill="#ffffff" '
-            f'font-size="9" font-weight="bold">{index}</text></g>'
-        )
+    out += _waypoints(canvas, path)
     for point, name, colour in ((start, "start", "#1b8a2e"), (goal, "goal", "#111111")):
         if point is not None:
             x, y = canvas.xy(*point)
@@ -167,6 +162,30 @@ def render_svg(
     )
     out.append("</svg>")
     return "\n".join(out) + "\n"
+
+
+def _waypoints(canvas: _Canvas, path: Sequence[Point2]) -> list[str]:
+    """Numbered markers; where waypoints crowd (a route hugging an arc), the crowded ones are drawn as small
+    dots under the labelled ones and keep their number as a tooltip, so the labels stay readable."""
+    dots, labelled = [], []
+    last_labelled: Point2 | None = None
+    for index, point in enumerate(path):
+        x, y = canvas.xy(*point)
+        title = f"<title>waypoint {index}</title>"
+        crowded = last_labelled is not None and math.dist(last_labelled, (x, y)) < LABEL_SPACING_PX
+        if crowded and index < len(path) - 1:
+            dots.append(
+                f'<g class="waypoint" data-index="{index}">{title}<circle cx="{x:.2f}" cy="{y:.2f}" r="3" '
+                'fill="#1f5fd1"/></g>'
+            )
+            continue
+        last_labelled = (x, y)
+        labelled.append(
+            f'<g class="waypoint" data-index="{index}">{title}<circle cx="{x:.2f}" cy="{y:.2f}" r="7" '
+            f'fill="#1f5fd1" stroke="#ffffff" stroke-width="1.5"/><text x="{x:.2f}" y="{y + 3.5:.2f}" '
+            f'text-anchor="middle" fill="#ffffff" font-size="9" font-weight="bold">{index}</text></g>'
+        )
+    return dots + labelled
 
 
 def _north_arrow(canvas: _Canvas) -> list[str]:

@@ -35,8 +35,9 @@ def test_full_picture():
     root = _parse(render_svg(fence=local, path_m=PATH, margin_m=5.0, title="a <test> & more"))
     route = _by_class(root, "route")
     assert len(route) == 1 and len(route[0].get("points").split()) == len(PATH)
-    numbers = [g.find("svg:text", NS).text for g in _by_class(root, "waypoint")]
-    assert numbers == [str(i) for i in range(len(PATH))]
+    waypoints = _by_class(root, "waypoint")
+    assert [g.find("svg:title", NS).text for g in waypoints] == [f"waypoint {i}" for i in range(len(PATH))]
+    assert [g.find("svg:text", NS).text for g in waypoints] == [str(i) for i in range(len(PATH))]
     assert len(_by_class(root, "exclusion")) == len(local.exclusions)
     assert [e.find("svg:title", NS).text for e in _by_class(root, "exclusion")] == list(local.labels)
     assert len(_by_class(root, "inclusion")) == 1
@@ -91,3 +92,15 @@ def test_demo_scenario_renders():
     goal = frame.to_local(*scenario.goal)
     text = render_svg(fence=local, path_m=[(0.0, 0.0), goal], margin_m=scenario.margin_m, title=scenario.name)
     assert len(_by_class(_parse(text), "exclusion")) == 7
+
+
+def test_crowded_waypoints_keep_their_numbers_as_tooltips():
+    arc = [(100 * math.cos(a / 40), 100 * math.sin(a / 40)) for a in range(20)]
+    root = _parse(
+        render_svg(fence=fence_to_local(Fence(), FRAME), path_m=[(-500.0, 0.0), *arc, (500.0, 300.0)])
+    )
+    waypoints = _by_class(root, "waypoint")
+    assert sorted(int(g.get("data-index")) for g in waypoints) == list(range(len(arc) + 2))
+    labelled = [g for g in waypoints if g.find("svg:text", NS) is not None]
+    assert 2 < len(labelled) < len(waypoints)
+    assert labelled[-1].get("data-index") == str(len(arc) + 1)  # the last waypoint is always numbered
