@@ -284,7 +284,8 @@ def _print_summary(command: str, summary: dict) -> None:
         lines = [
             f"{summary['method']}: {summary['length_m']:.1f} m, {len(summary['waypoints'])} waypoints, "
             f"{summary['obstacles_used']} of {summary['obstacles_total']} obstacles used, rho "
-            f"{summary['rho']:g}, {summary['iterations']} iterations, {summary['plan_ms']:.1f} ms",
+            f"{'-' if summary['rho'] is None else format(summary['rho'], 'g')}, "
+            f"{summary['iterations']} iterations, {summary['plan_ms']:.1f} ms",
             f"clearance {summary['clearance_m']:.2f} m (margin {summary['margin_m']:g} m); "
             f"{summary['items']} items; uploaded {summary['uploaded']}, verified {summary['verified']}",
         ]

@@ -85,8 +85,8 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
             context = await read_context(vehicle, PlanOptions())
             space = configuration_space(context.fence_m, scenario.margin_m, source="vehicle fence")
             routes = {}
-            for method in ("vg", "iesovg"):
-                routes[method] = plan_route(
+            for method in ("vg", "iesovg", "vg", "iesovg", "vg", "iesovg"):  # best of 3: warm, fair timing
+                route = plan_route(
                     context.fence,
                     context.frame,
                     (context.position.latitude_deg, context.position.longitude_deg),
@@ -100,6 +100,8 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
                     space=space,
                     fence_m=context.fence_m,
                 )
+                if method not in routes or route.plan_ms < routes[method].plan_ms:
+                    routes[method] = route
             route = routes["iesovg"]
             items = missions.mission_to_items(route.mission, autopilot=vehicle.autopilot)
             await vehicle.upload(MissionType.MISSION, items)
@@ -152,7 +154,7 @@ def summary_lines(summary: dict) -> list[str]:
     return [
         f"route: {summary['length_m']:.1f} m, {len(summary['waypoints'])} waypoints, "
         f"clearance {summary['clearance_m']:.1f} m (margin {summary['margin_m']:g} m)",
-        f"planning: IESOVG {summary['plan_ms']:.1f} ms vs VG {summary['vg_plan_ms']:.1f} ms "
+        f"planning (best of 3): IESOVG {summary['plan_ms']:.1f} ms vs VG {summary['vg_plan_ms']:.1f} ms "
         f"(same length {summary['vg_length_m']:.1f} m), {summary['obstacles_used']} of "
         f"{summary['obstacles_total']} obstacles used",
         f"upload: {summary['items']} items uploaded and verified",
