@@ -1,0 +1,73 @@
+"""`companion plan` offline on the example scenarios, and `companion demo` end to end."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import missions
+from companion.cli import main
+
+pytestmark = pytest.mark.timeout(90)
+
+
+@pytest.mark.parametrize("name", ["demo.yaml", "many_zones.yaml", "cup_trap.yaml"])
+def test_plan_writes_every_format(name, tmp_path, capsys):
+    scenario_path = missions.example_path(name)
+    outs = [tmp_path / f"route{ext}" for ext in (".plan", ".waypoints", ".geojson", ".svg")]
+    argv = ["plan", str(scenario_path), "--json", *[a for o in outs for a in ("-o", str(o))]]
+    assert main(argv) == 0, capsys.readouterr().err
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("length_m", "waypoints", "method", "plan_ms", "uploaded", "verified"):
+        assert key in summary
+    assert summary["uploaded"] is False
+    scenario = missions.load_scenario(str(scenario_path))
+    frame = missions.LocalFrame(scenario.home.latitude_deg, scenario.home.longitude_deg)
+    fence_m = missions.fence_to_local(scenario.fence, frame, extra_obstacles=scenario.obstacles)
+    from shapely.geometry import LineString
+
+    path = LineString([frame.to_local(lat, lon) for lat, lon, _alt in summary["waypoints"]])
+    for zone in fence_m.exclusions:
+        assert zone.distance(path) >= scenario.margin_m - 0.05
+    for out in outs[:3]:
+        assert missions.load_document(str(out)).mission is not None
+    assert "<svg" in outs[3].read_text()
+
+
+def test_plan_vg_and_iesovg_agree(capsys):
+    lengths = {}
+    for method in ("vg", "iesovg"):
+        assert main(["plan", str(missions.example_path("demo.yaml")), "--method", method, "--json"]) == 0
+        lengths[method] = json.loads(capsys.readouterr().out)["length_m"]
+    assert lengths["vg"] == pytest.approx(lengths["iesovg"], rel=1e-9)
+
+
+def test_plan_human_summary(capsys):
+    assert main(["plan", str(missions.example_path("demo.yaml"))]) == 0
+    out = capsys.readouterr().out
+    assert "iesovg:" in out and "obstacles used" in out and "rho" in out
+
+
+@pytest.mark.parametrize("content", ["home: [1, 2", "goal: nowhere\n"])
+def test_plan_bad_scenario_exits_7(content, tmp_path, capsys):
+    path = tmp_path / "bad.yaml"
+    path.write_text(content)
+    assert main(["plan", str(path)]) == 7
+    err = capsys.readouterr().err
+    assert str(path) in err and len(err.strip().splitlines()) == 1
+
+
+def test_plan_missing_file_exits_7(tmp_path, capsys):
+    assert main(["plan", str(tmp_path / "absent.yaml")]) == 7
+    assert "absent.yaml" in capsys.readouterr().err
+
+
+def test_demo_flies_clean(tmp_path, capsys):
+    assert main(["demo", "--out-dir", str(tmp_path), "--json"]) == 0, capsys.readouterr().err
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["breaches"] == 0 and summary["track_breaches"] == 0
+    assert summary["uploaded"] and summary["verified"]
+    assert summary["vg_length_m"] == pytest.approx(summary["length_m"], rel=1e-6)
+    assert (tmp_path / "demo.plan").exists() and "<svg" in (tmp_path / "demo.svg").read_text()
+    assert missions.load_document(str(tmp_path / "demo.plan")).mission is not None

@@ -1,0 +1,124 @@
+"""`companion run`: the service reacts to a fence change within seconds, and stops cleanly on SIGTERM."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+import missions
+from companion.service import run_service
+from companion.session import LinkOptions, VehicleSession
+from companion.urls import parse_url
+from companion.workflow import PlanOptions
+from tests.companion.scenes import CONCAVE, FRAME, HOME, Scene
+
+pytestmark = pytest.mark.timeout(60)
+MARGIN = 5.0
+NEW_CIRCLE = (100.0, 92.0, 15.0)  # dropped onto the second leg of the clean mission below
+CHANGED = replace(CONCAVE, name="changed", circles_m=(*CONCAVE.circles_m, NEW_CIRCLE))
+
+
+def _clean_mission(autopilot: str) -> list:
+    home = missions.Waypoint(*HOME, frame="amsl")
+    mission = missions.path_to_mission(
+        [(0, 0), (0, 90), (200, 95)],
+        FRAME,
+        cruise_altitude_m=30,
+        takeoff=True,
+        final_action="land",
+        home=home,
+    )
+    return missions.mission_to_items(mission, autopilot=autopilot)
+
+
+def _points(records, autopilot: str) -> list[tuple[float, float]]:
+    points = [(0.0, 0.0)]
+    for item in records:
+        if (
+            not (autopilot == "ardupilot" and item.seq == 0)
+            and (item.x, item.y) != (0, 0)
+            and item.command < 100
+        ):
+            points.append(FRAME.to_local(item.x / 1e7, item.y / 1e7))
+    return points
+
+
+def _repaired(vehicle, scene: Scene, autopilot: str) -> bool:
+    return scene.leg_problems(_points(vehicle.vehicle.mission, autopilot), MARGIN) == []
+
+
+def _wait(predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return predicate()
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_run_repairs_after_a_fence_change(start_vehicle, autopilot):
+    vehicle = start_vehicle(autopilot)
+    vehicle.call(vehicle.vehicle.set_mission, _clean_mission(autopilot))
+    assert _repaired(vehicle, CONCAVE, autopilot) and not _repaired(vehicle, CHANGED, autopilot)
+    log: list[str] = []
+    options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{vehicle.address[1]}"), timeout_s=8.0)
+
+    async def service():
+        stop = asyncio.Event()
+        async with VehicleSession(options, log=log.append) as session:
+            task = asyncio.create_task(
+                run_service(session, options=PlanOptions(), stop=stop, poll_s=0.5, log=log.append)
+            )
+            while not any("checking every leg" in line for line in log):
+                await asyncio.sleep(0.1)
+            await asyncio.sleep(0.5)
+            changed_at = time.monotonic()
+            vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(CHANGED.fence))
+            while not _repaired(vehicle, CHANGED, autopilot):
+                assert time.monotonic() - changed_at < 8.0, log
+                await asyncio.sleep(0.1)
+            reacted_s = time.monotonic() - changed_at
+            stop.set()
+            return await task, reacted_s
+
+    counts, reacted_s = asyncio.run(service())
+    assert counts["uploads"] == 1, log
+    assert reacted_s < 8.0
+    assert any("fence changed" in line for line in log)
+    assert log[-1] == "stopped"
+
+
+def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
+    vehicle = start_vehicle()
+    vehicle.call(vehicle.vehicle.set_mission, _clean_mission("px4"))
+    script = str(Path(sys.executable).with_name("companion"))
+    argv = [script, "run", "--connect", f"udpout://127.0.0.1:{vehicle.address[1]}", "--poll", "0.5", "--json"]
+    root = str(Path(__file__).resolve().parents[2])  # the tree under test, even beside an installed copy
+    env = {
+        **os.environ,
+        "PYTHONUNBUFFERED": "1",
+        "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]),
+    }
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert _wait(lambda: vehicle.vehicle.counters.get("rx_MISSION_REQUEST_LIST", 0) >= 4, 20.0)
+        vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(CHANGED.fence))
+        assert _wait(lambda: _repaired(vehicle, CHANGED, "px4"), 10.0)
+        process.send_signal(signal.SIGTERM)
+        out, err = process.communicate(timeout=15)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, err
+    assert "fence changed" in err and "stopped" in err
+    assert "Traceback" not in err
+    assert '"uploads": 1' in out
