@@ -82,3 +82,30 @@ CONCAVE = Scene(
 )
 GOAL_M = (340, 260)
 BLOCKED_GOAL_M = (330, 40)  # the centre of a no-fly circle
+
+
+def clean_mission(autopilot: str) -> list:
+    """A mission clear of CONCAVE's zones by the margin: takeoff at home, up the left arm, along the base."""
+    home = missions.Waypoint(*HOME, frame="amsl")
+    mission = missions.path_to_mission(
+        [(0, 0), (0, 90), (200, 95)],
+        FRAME,
+        cruise_altitude_m=30,
+        takeoff=True,
+        final_action="land",
+        home=home,
+    )
+    return missions.mission_to_items(mission, autopilot=autopilot)
+
+
+def flown_points(items, autopilot: str) -> list[tuple[float, float]]:
+    """The flown points of a mission in scene metres: home first, then every positioned item (RTL: home)."""
+    points = [(0.0, 0.0)]
+    for item in items:
+        if autopilot == "ardupilot" and item.seq == 0:
+            continue
+        if item.command == missions.Command.NAV_RETURN_TO_LAUNCH:
+            points.append((0.0, 0.0))
+        elif (item.x, item.y) != (0, 0) and item.command < 100:
+            points.append(FRAME.to_local(item.x / 1e7, item.y / 1e7))
+    return points

@@ -17,7 +17,7 @@ from companion.cli import main
 from companion.uploader import from_mavsdk
 from missions.records import Command, MissionItemRecord, MissionResult
 from tests.companion.conftest import gcs_download
-from tests.companion.scenes import BLOCKED_GOAL_M, CONCAVE, FRAME, GOAL_M, HOME, to_global
+from tests.companion.scenes import BLOCKED_GOAL_M, CONCAVE, GOAL_M, HOME, flown_points, to_global
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -31,19 +31,6 @@ def _link(port: int, style: str) -> list[str]:
 def _to(point_m) -> str:
     lat, lon = to_global(*point_m)
     return f"{lat:.8f},{lon:.8f}"
-
-
-def _legs_m(items, autopilot: str) -> list[tuple[float, float]]:
-    """The flown points of a downloaded mission in scene metres: home first, then every positioned item."""
-    points = [(0.0, 0.0)]
-    for item in items:
-        if autopilot == "ardupilot" and item.seq == 0:
-            continue
-        if item.command == Command.NAV_RETURN_TO_LAUNCH:
-            points.append((0.0, 0.0))
-        elif (item.x, item.y) != (0, 0) and item.command < 100:
-            points.append(FRAME.to_local(item.x / 1e7, item.y / 1e7))
-    return points
 
 
 def _run(argv, capsys) -> tuple[int, str, str]:
@@ -67,7 +54,7 @@ def test_route_around_concave_fence_polygons_and_circles(start_vehicle, capsys, 
     assert summary["waypoints"][-1][:2] == pytest.approx(to_global(*GOAL_M), abs=1e-6)
     assert len(summary["waypoints"]) >= 4  # the straight line is blocked: it must bend round the U
     items = [from_mavsdk(i) for i in gcs_download(port)]
-    points = _legs_m(items, autopilot)
+    points = flown_points(items, autopilot)
     assert points[-1] == pytest.approx(GOAL_M, abs=0.02)
     assert CONCAVE.leg_problems(points, MARGIN) == []
     assert CONCAVE.leg_problems([(0, 0), GOAL_M], MARGIN) != []  # the oracle does see the direct line
@@ -104,13 +91,13 @@ def test_repair_inserts_detours_and_keeps_operator_items(start_vehicle, capsys, 
     original = _crossing_mission(autopilot)
     vehicle.call(vehicle.vehicle.set_mission, original)
     port = vehicle.address[1]
-    assert CONCAVE.leg_problems(_legs_m(original, autopilot), MARGIN) != []
+    assert CONCAVE.leg_problems(flown_points(original, autopilot), MARGIN) != []
     code, out, err = _run(["repair", "--json", *_link(port, "connect")], capsys)
     assert code == 0, err
     summary = json.loads(out)
     assert summary["uploaded"] and summary["verified"] and summary["inserted"] > 0
     repaired = [from_mavsdk(i) for i in gcs_download(port)]
-    assert CONCAVE.leg_problems(_legs_m(repaired, autopilot), MARGIN) == []
+    assert CONCAVE.leg_problems(flown_points(repaired, autopilot), MARGIN) == []
     # the operator's items survive, in order, with their commands and altitudes
     kept = [(i.command, i.x, i.y, i.z) for i in original]
     remaining = iter((i.command, i.x, i.y, i.z) for i in repaired)
@@ -175,7 +162,7 @@ def test_route_with_extra_obstacles_file(start_vehicle, capsys, tmp_path):
     link = _link(vehicle.address[1], "connect")
     code, out, err = _run(["route", "--to", _to(GOAL_M), "--obstacles", str(extra), "--json", *link], capsys)
     assert code == 0, err
-    points = _legs_m([from_mavsdk(i) for i in gcs_download(vehicle.address[1])], "px4")
+    points = flown_points([from_mavsdk(i) for i in gcs_download(vehicle.address[1])], "px4")
     walled = replace(
         CONCAVE, polygons_m=(*CONCAVE.polygons_m, ((300, 150), (420, 150), (420, 170), (300, 170)))
     )

@@ -18,7 +18,7 @@ from companion.service import run_service
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
 from companion.workflow import PlanOptions
-from tests.companion.scenes import CONCAVE, FRAME, HOME, Scene
+from tests.companion.scenes import CONCAVE, Scene, clean_mission, flown_points
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -26,33 +26,8 @@ NEW_CIRCLE = (100.0, 92.0, 15.0)  # dropped onto the second leg of the clean mis
 CHANGED = replace(CONCAVE, name="changed", circles_m=(*CONCAVE.circles_m, NEW_CIRCLE))
 
 
-def _clean_mission(autopilot: str) -> list:
-    home = missions.Waypoint(*HOME, frame="amsl")
-    mission = missions.path_to_mission(
-        [(0, 0), (0, 90), (200, 95)],
-        FRAME,
-        cruise_altitude_m=30,
-        takeoff=True,
-        final_action="land",
-        home=home,
-    )
-    return missions.mission_to_items(mission, autopilot=autopilot)
-
-
-def _points(records, autopilot: str) -> list[tuple[float, float]]:
-    points = [(0.0, 0.0)]
-    for item in records:
-        if (
-            not (autopilot == "ardupilot" and item.seq == 0)
-            and (item.x, item.y) != (0, 0)
-            and item.command < 100
-        ):
-            points.append(FRAME.to_local(item.x / 1e7, item.y / 1e7))
-    return points
-
-
 def _repaired(vehicle, scene: Scene, autopilot: str) -> bool:
-    return scene.leg_problems(_points(vehicle.vehicle.mission, autopilot), MARGIN) == []
+    return scene.leg_problems(flown_points(vehicle.vehicle.mission, autopilot), MARGIN) == []
 
 
 def _wait(predicate, timeout_s: float) -> bool:
@@ -67,7 +42,7 @@ def _wait(predicate, timeout_s: float) -> bool:
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_run_repairs_after_a_fence_change(start_vehicle, autopilot):
     vehicle = start_vehicle(autopilot)
-    vehicle.call(vehicle.vehicle.set_mission, _clean_mission(autopilot))
+    vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
     assert _repaired(vehicle, CONCAVE, autopilot) and not _repaired(vehicle, CHANGED, autopilot)
     log: list[str] = []
     options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{vehicle.address[1]}"), timeout_s=8.0)
@@ -99,7 +74,7 @@ def test_run_repairs_after_a_fence_change(start_vehicle, autopilot):
 
 def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     vehicle = start_vehicle()
-    vehicle.call(vehicle.vehicle.set_mission, _clean_mission("px4"))
+    vehicle.call(vehicle.vehicle.set_mission, clean_mission("px4"))
     script = str(Path(sys.executable).with_name("companion"))
     argv = [script, "run", "--connect", f"udpout://127.0.0.1:{vehicle.address[1]}", "--poll", "0.5", "--json"]
     root = str(Path(__file__).resolve().parents[2])  # the tree under test, even beside an installed copy

@@ -20,7 +20,7 @@ from companion.uploader import first_difference, from_mavsdk
 from companion.urls import parse_url
 from missions.records import MissionResult, MissionType
 from tests.companion.conftest import free_udp_port, gcs_download
-from tests.companion.scenes import CONCAVE, FRAME, HOME
+from tests.companion.scenes import CONCAVE, HOME, clean_mission
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -30,25 +30,12 @@ def _options(port: int, style: str, timeout_s: float = 8.0) -> LinkOptions:
     return LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{port}"), mavlink=mavlink, timeout_s=timeout_s)
 
 
-def _mission_items(autopilot: str) -> list:
-    home = missions.Waypoint(*HOME, frame="amsl")
-    mission = missions.path_to_mission(
-        [(0, 0), (0, 90), (200, 95)],
-        FRAME,
-        cruise_altitude_m=30,
-        takeoff=True,
-        final_action="land",
-        home=home,
-    )
-    return missions.mission_to_items(mission, autopilot=autopilot)
-
-
 async def _upload(port: int, style: str, autopilot: str, log: list) -> dict:
     async with VehicleSession(_options(port, style), log=log.append) as vehicle:
         home = await vehicle.home()
         position = await vehicle.position()
         _records, fence = await vehicle.fence()
-        items = _mission_items(vehicle.autopilot)
+        items = clean_mission(vehicle.autopilot)
         readback = await vehicle.upload(MissionType.MISSION, items)
         return {"autopilot": vehicle.autopilot, "home": home, "position": position, "fence": fence,
                 "items": items, "readback": readback}  # fmt: skip
