@@ -126,7 +126,7 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
         fence=route.local_fence,
         path_m=route.path_m,
         start_m=route.path_m[0],
-        goal_m=route.path_m[-1],
+        goal_m=route.goal_m,
         margin_m=route.margin_m,
         title=f"{scenario.name}: IESOVG {route.plan.length:.0f} m",
     )

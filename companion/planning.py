@@ -42,6 +42,8 @@ class RoutePlan:
     frame: missions.LocalFrame
     local_fence: object
     path_m: tuple[tuple[float, float], ...]
+    """Everything the vehicle flies: start to goal, and with RTL the planned way back home."""
+    goal_m: tuple[float, float]
     mission: missions.Mission
     margin_m: float
     cruise_altitude_m: float
@@ -118,7 +120,9 @@ def plan_route(
 ) -> RoutePlan:
     """Plan start -> goal around the fence and zones, build the mission, and check every leg.
 
-    Pass `space` and `fence_m` to plan several times on one prepared configuration space.
+    With `final_action="rtl"` the way back is planned too and flown as waypoints before the RTL item,
+    since the autopilot would fly RTL in a straight line. Pass `space` and `fence_m` to plan several
+    times on one prepared configuration space.
     """
     if margin_m < 0:
         raise UsageError(f"--margin must be >= 0, not {margin_m:g}")
@@ -127,6 +131,10 @@ def plan_route(
     start_m, goal_m = frame.to_local(*start), frame.to_local(*goal)
     result, plan_ms = search(space, start_m, goal_m, check_method(method))
     path_m = tuple((float(e), float(n)) for e, n in result.waypoints)
+    if final_action == "rtl":  # the autopilot flies RTL straight home: plan that leg too and fly it first
+        home_m = frame.to_local(home.latitude_deg, home.longitude_deg)
+        back, _ms = search(space, goal_m, home_m, check_method(method))
+        path_m = path_m + tuple((float(e), float(n)) for e, n in back.waypoints[1:])
     check_path(path_m, fence_m, margin_m)
     mission = missions.path_to_mission(
         path_m,
@@ -137,7 +145,7 @@ def plan_route(
         speed_m_s=speed_m_s,
         home=home,
     )
-    return RoutePlan(result, frame, fence_m, path_m, mission, margin_m, cruise_altitude_m, plan_ms)
+    return RoutePlan(result, frame, fence_m, path_m, goal_m, mission, margin_m, cruise_altitude_m, plan_ms)
 
 
 # repair ----------------------------------------------------------------------------------------------------

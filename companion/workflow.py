@@ -101,7 +101,7 @@ def write_outputs(
                 fence=route.local_fence,
                 path_m=route.path_m,
                 start_m=route.path_m[0],
-                goal_m=route.path_m[-1],
+                goal_m=route.goal_m,
                 margin_m=route.margin_m,
                 title=title,
             )

@@ -211,3 +211,18 @@ def test_bad_file_exits_7_naming_it(start_vehicle, capsys, tmp_path, content):
     code, _out, err = _run(["mission", "upload", str(path), *_link(vehicle.address[1], "connect")], capsys)
     assert code == 7
     assert str(path) in err and "Traceback" not in err
+
+
+def test_route_with_rtl_plans_the_way_home_too(start_vehicle, capsys, tmp_path):
+    # --dry-run: sim_harness refuses NAV_RETURN_TO_LAUNCH in frame MISSION (2), which the autopilots accept
+    vehicle = start_vehicle("ardupilot")
+    out_plan = tmp_path / "rtl.plan"
+    argv = ["route", "--to", _to(GOAL_M), "--final-action", "rtl", "--dry-run", "-o", str(out_plan)]
+    code, _out, err = _run([*argv, *_link(vehicle.address[1], "connect")], capsys)
+    assert code == 0, err
+    mission = missions.load_document(str(out_plan)).mission
+    items = missions.mission_to_items(mission, autopilot="ardupilot")
+    assert items[-1].command == Command.NAV_RETURN_TO_LAUNCH
+    points = flown_points(items, "ardupilot")
+    assert any(abs(p[0] - GOAL_M[0]) < 0.05 and abs(p[1] - GOAL_M[1]) < 0.05 for p in points)
+    assert CONCAVE.leg_problems(points, MARGIN) == []  # including the RTL leg back home
