@@ -132,7 +132,7 @@ def chart_svg(
     for e in range(y0, y1 + 1):
         y = py(10.0**e / 1000.0)
         out.append(f'<line x1="{left}" y1="{y:.1f}" x2="{width - right}" y2="{y:.1f}" stroke="#ddd"/>')
-        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{_decade(10.0**e)} ms</text>')
+        out.append(f'<text x="{left - 6}" y="{y + 4:.1f}" text-anchor="end">{_decade(10.0**e)}</text>')
     for e in range(x0, x1 + 1):
         for mantissa in (1, 2, 5):
             n = mantissa * 10.0**e
@@ -166,8 +166,11 @@ def chart_svg(
     return "\n".join(out) + "\n"
 
 
-def _decade(value: float) -> str:
-    return f"{value:g}" if value >= 1 else f"{value:.3g}"
+def _decade(value_ms: float) -> str:
+    """An axis label for a power of ten of milliseconds: "0.1 ms", "10 ms", "1 s", "100 s"."""
+    if value_ms >= 1000:
+        return f"{value_ms / 1000:g} s"
+    return f"{value_ms:g} ms"
 
 
 def replace_readme_section(readme: str, body: str) -> str:
