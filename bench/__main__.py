@@ -155,7 +155,7 @@ def write(profile: Profile, sections: list[Section], elapsed_s: float) -> None:
         (profile.out / name).write_text(f"# {summary.HEADINGS[name]}\n\n{summary.PROVENANCE}\n\n{text}\n")
     figures = summary.collect(sections, profile.name, profile.runs, elapsed_s)
     (profile.out / "summary.json").write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
-    (profile.out / "summary.md").write_text(summary.markdown(figures) + "\n")
+    (profile.out / "summary.md").write_text("# Benchmark summary\n\n" + summary.markdown(figures) + "\n")
     (profile.out / "chart.svg").write_text(
         chart_svg(summary.chart_series(figures), title="One-shot time vs N, paper fields (log-log)")
     )
