@@ -47,8 +47,9 @@ class Profile:
 def full(out: Path = RESULTS) -> Profile:
     """`make bench`: the paper's sizes and beyond; sized to finish in well under 15 minutes on 2 cores.
 
-    A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); on the hard fields a peer runs only
-    where its 5 runs fit in one minute, which keeps the whole set inside its budget.
+    A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); a peer runs a paper field only where
+    its 5 runs fit in 200 s and a hard field where they fit in one minute, which keeps the whole set
+    inside its budget.
     """
     return Profile(
         name="full",
@@ -64,7 +65,7 @@ def full(out: Path = RESULTS) -> Profile:
             slalom_field(12, 150, side_m=1500.0),
             clutter_field(150, pairs=10),
         ),
-        peer_budget_s=LIMIT_S,
+        peer_budget_s=200.0,
         hard_budget_s=60.0,
     )
 

@@ -153,8 +153,8 @@ def race(field: Field, solvers: Sequence[Solver], *, runs: int, growth: Growth, 
     """Time every solver on field, alternating the order each round.
 
     One-shot run r is prepare + query r (cycling through the field's queries); afterwards every query is
-    asked `runs` times of the last prepared map (the per-query figure). A solver predicted to need more
-    than growth.limit_s for one run is skipped and says so.
+    asked `runs` times on the last prepared map (the per-query figure). A solver that `growth` predicts
+    too slow is skipped, and one whose first run shows it too slow is not repeated; both say so.
     """
     entries = {s.name: Entry(s.name) for s in solvers}
     prepared: dict[str, Query] = {}
@@ -181,8 +181,7 @@ def race(field: Field, solvers: Sequence[Solver], *, runs: int, growth: Growth, 
             prepared[s.name] = query
             if r == 0:
                 growth.record(s.name, size, t_prepare + t_query)
-                if t_prepare + t_query > growth.limit_s:
-                    entry.note = f"one run took {t_prepare + t_query:.0f} s: not repeated"
+                entry.note = growth.stop_reason(t_prepare + t_query)
     _per_query(field, solvers, prepared, entries, runs)
     return FieldRace(field, entries, _mismatches(field, solvers, entries))
 

@@ -76,6 +76,15 @@ class Growth:
             )
         return None
 
+    def stop_reason(self, seconds: float) -> str | None:
+        """After a first run of `seconds`: why not to repeat it, or None."""
+        if seconds > self.limit_s:
+            return f"one run took {seconds:.0f} s: not repeated"
+        if self.total_s is not None and seconds * self.runs > self.total_s:
+            total = seconds * self.runs
+            return f"1 run only: {self.runs} runs would take {total:.0f} s (> {self.total_s:.0f} s)"
+        return None
+
 
 @dataclass(slots=True)
 class Outcome:
@@ -119,8 +128,7 @@ def alternate(
             if r == 0:
                 outcome.result = result
                 growth.record(name, size, seconds)
-                if seconds > growth.limit_s:
-                    outcome.note = f"one run took {seconds:.0f} s: not repeated"
+                outcome.note = growth.stop_reason(seconds)
         r += 1
     return outcomes
 

@@ -48,6 +48,9 @@ def test_growth_skips_a_size_predicted_past_the_limit():
     assert "one run predicted" in growth.skip_reason("peer", 400)
     assert "5 runs predicted" in growth.skip_reason("peer", 250)
     assert growth.skip_reason("peer", 200) is None
+    assert growth.stop_reason(3.0) is None
+    assert growth.stop_reason(5.0).startswith("1 run only")
+    assert growth.stop_reason(11.0).endswith("not repeated")
 
 
 def test_alternate_keeps_expected_errors_as_answers():
