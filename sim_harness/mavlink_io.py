@@ -7,6 +7,7 @@ Each remote address gets its own parser, because pymavlink's parse state carries
 from __future__ import annotations
 
 import os
+import struct
 
 os.environ["MAVLINK20"] = "1"
 
@@ -66,6 +67,20 @@ def _drop_partial_frame(parser: mavlink.MAVLink) -> None:
     parser.buf_index = 0
     parser.expected_length = mavlink.HEADER_LEN_V1 + 2
     parser.have_prefix_error = False
+
+
+def with_extensions(message: mavlink.MAVLink_message, fmt: str, *values: int) -> mavlink.MAVLink_message:
+    """Append MAVLink 2 extension fields newer than pymavlink's bundled dialect (e.g. MISSION_CURRENT's
+    mission_id): extensions follow the base payload and leave CRC_EXTRA unchanged, and older decoders drop
+    them. `fmt` is their struct format, in declaration order."""
+    extra = struct.pack("<" + fmt, *values)
+
+    def pack(mav: mavlink.MAVLink, force_mavlink1: bool = False) -> bytes:
+        base = message.unpacker.pack(*(getattr(message, name) for name in message.ordered_fieldnames))
+        return message._pack(mav, message.crc_extra, base + extra, force_mavlink1=force_mavlink1)
+
+    message.pack = pack
+    return message
 
 
 def peer_of(message: mavlink.MAVLink_message) -> Peer:
@@ -131,9 +146,10 @@ def from_transfer(message: Message, target: Peer) -> mavlink.MAVLink_message:
     system, component = target
     match message:
         case MissionCount():
-            return mavlink.MAVLink_mission_count_message(
+            count = mavlink.MAVLink_mission_count_message(
                 system, component, message.count, message.mission_type
             )
+            return with_extensions(count, "I", message.opaque_id)
         case MissionRequest(int_message=True):
             return mavlink.MAVLink_mission_request_int_message(
                 system, component, message.seq, message.mission_type
@@ -145,9 +161,8 @@ def from_transfer(message: Message, target: Peer) -> mavlink.MAVLink_message:
         case MissionItem():
             return _item_message(message.item, target, int_message=message.int_message)
         case MissionAck():
-            return mavlink.MAVLink_mission_ack_message(
-                system, component, message.result, message.mission_type
-            )
+            ack = mavlink.MAVLink_mission_ack_message(system, component, message.result, message.mission_type)
+            return with_extensions(ack, "I", message.opaque_id)
         case MissionRequestList():
             return mavlink.MAVLink_mission_request_list_message(system, component, message.mission_type)
         case MissionClearAll():

@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from sim_harness.config import Autopilot, VehicleConfig, VehicleType
 from sim_harness.fence import Breach
 from sim_harness.flight import Flight
-from sim_harness.mavlink_io import mavlink
+from sim_harness.mavlink_io import mavlink, with_extensions
 from sim_harness.modes import Mode, ModeTable
 
 CAPABILITIES = (
@@ -33,12 +33,19 @@ SENSORS = 0x2F  # gyro, accel, mag, absolute pressure, GPS
 
 
 class Telemetry:
-    """Builds messages from the flight state; `clock()` is seconds since the vehicle started."""
+    """Builds messages from the flight state; `clock()` is seconds since the vehicle started and `plan_ids()`
+    the (mission, fence, rally) ids MISSION_CURRENT carries."""
 
     def __init__(
-        self, config: VehicleConfig, flight: Flight, modes: ModeTable, clock: Callable[[], float]
+        self,
+        config: VehicleConfig,
+        flight: Flight,
+        modes: ModeTable,
+        clock: Callable[[], float],
+        plan_ids: Callable[[], tuple[int, int, int]],
     ) -> None:
         self.config = config
+        self.plan_ids = plan_ids
         self.flight = flight
         self.modes = modes
         self.clock = clock
@@ -110,9 +117,9 @@ class Telemetry:
         else:
             state = mavlink.MISSION_STATE_NOT_STARTED
         in_mission = 1 if flight.mode == Mode.MISSION else 2
-        return mavlink.MAVLink_mission_current_message(
-            flight.current_seq if total else 0, total, state, in_mission
-        )
+        seq = flight.current_seq if total else 0
+        current = mavlink.MAVLink_mission_current_message(seq, total, state, in_mission)
+        return with_extensions(current, "III", *self.plan_ids())  # mission_id, fence_id, rally_points_id
 
     def fence_status(self, breaches: Sequence[Breach], *, in_breach: bool) -> mavlink.MAVLink_message:
         last = breaches[-1] if breaches else None

@@ -9,6 +9,8 @@ complete and valid (atomic replace), and only one upload runs at a time: a secon
 
 from __future__ import annotations
 
+import struct
+import zlib
 from dataclasses import dataclass, field, replace
 from typing import TypeAlias
 
@@ -25,6 +27,8 @@ LISTS = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
 class MissionCount:
     count: int
     mission_type: int = MissionType.MISSION
+    opaque_id: int = 0
+    """The list's id (MAVLink 2023 extension), sent with a download's count; 0 = unknown."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,6 +52,8 @@ class MissionItem:
 class MissionAck:
     result: int
     mission_type: int = MissionType.MISSION
+    opaque_id: int = 0
+    """The id of the list now stored, on an upload's ACCEPTED (MAVLink 2023 extension)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,6 +152,18 @@ class _Upload:
     items: list[MissionItemRecord]
     next_request_s: float
     give_up_s: float
+
+
+def plan_id(items: tuple[MissionItemRecord, ...]) -> int:
+    """An opaque id of a list's content, as PX4 computes one (CRC32); 0 for an empty list ("no plan")."""
+    if not items:
+        return 0
+    data = b"".join(
+        struct.pack("<HHHBBffffiif", it.seq, it.frame, it.command, it.current, it.autocontinue,
+                    it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z)
+        for it in items
+    )  # fmt: skip
+    return zlib.crc32(data) or 1
 
 
 def tampered(items: tuple[MissionItemRecord, ...]) -> tuple[MissionItemRecord, ...]:
@@ -338,7 +356,8 @@ class MissionTransfer:
     def _finish(self, peer: Peer, kind: MissionType, items: tuple[MissionItemRecord, ...]) -> Output:
         """End an upload: validate the whole list, then replace the stored one or keep it."""
         result = self.reject_uploads if self.reject_uploads is not None else list_result(items, kind)
-        out = Output(sends=[Send(peer, MissionAck(result, kind))])
+        opaque_id = plan_id(items) if result == MissionResult.ACCEPTED else 0
+        out = Output(sends=[Send(peer, MissionAck(result, kind, opaque_id))])
         if result == MissionResult.ACCEPTED:
             out.extend(self.replace(kind, items))
         else:
@@ -351,7 +370,10 @@ class MissionTransfer:
         items = self.readback(MissionType(message.mission_type))
         if items:
             self._snapshots[(peer, message.mission_type)] = items
-        return Output(sends=[Send(peer, MissionCount(len(items), message.mission_type))])
+        count = MissionCount(
+            len(items), message.mission_type, plan_id(self._lists[MissionType(message.mission_type)])
+        )
+        return Output(sends=[Send(peer, count)])
 
     def _on_request(self, message: MissionRequest, peer: Peer) -> Output:
         if message.mission_type not in LISTS:

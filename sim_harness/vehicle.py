@@ -33,6 +33,7 @@ from sim_harness.transfer import (
     Peer,
     PlanChanged,
     UploadFailed,
+    plan_id,
 )
 
 Address = tuple[str, int]
@@ -112,7 +113,7 @@ class SimVehicle:
         self._protocol: _Protocol | None = None
         self._task: asyncio.Task | None = None
         self._t0 = time.monotonic()
-        self._telemetry = Telemetry(config, self._flight, self._modes, self._now)
+        self._telemetry = Telemetry(config, self._flight, self._modes, self._now, self._wire_plan_ids)
         if config.plan is not None:
             self._preload(config.plan)
 
@@ -213,6 +214,10 @@ class SimVehicle:
         return {
             kind: self._plan_ids[kind] for kind in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
         }
+
+    def _wire_plan_ids(self) -> tuple[int, int, int]:
+        lists = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
+        return tuple(plan_id(self._transfer.stored(kind)) for kind in lists)
 
     @property
     def parameters(self) -> dict[str, float]:

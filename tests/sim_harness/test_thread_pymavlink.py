@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import struct
 
 os.environ["MAVLINK20"] = "1"
 
@@ -10,7 +11,15 @@ from pymavlink import mavutil
 
 from missions.records import MissionType
 from sim_harness import VehicleConfig, run_in_thread
+from sim_harness.transfer import plan_id
 from tests.sim_harness.scenes import HOME_LAT, same_items, square_mission
+
+
+def extension(message, offset: int, fmt: str) -> tuple:
+    """Fields past the bundled dialect's payload (MAVLink 2 drops trailing zero bytes: pad them back)."""
+    frame = bytes(message.get_msgbuf())  # MAVLink 2: magic, payload length, ..., 10-byte header
+    payload = frame[10 : 10 + frame[1]].ljust(offset + struct.calcsize("<" + fmt), b"\0")
+    return struct.unpack_from("<" + fmt, payload, offset)
 
 
 def connect(address):
@@ -53,6 +62,14 @@ def test_run_in_thread_heartbeat_version_and_pymavlink_upload():
             )  # fmt: skip
         assert message.type == mavutil.mavlink.MAV_MISSION_ACCEPTED
         assert same_items(handle.vehicle.mission, items)
+        # MAVLink 2023 extensions pymavlink 2.4.50 does not decode: ACK opaque_id, MISSION_CURRENT ids.
+        mission_id = plan_id(handle.vehicle.mission)
+        assert extension(message, 4, "I") == (mission_id,)
+        while True:
+            current = link.recv_match(type="MISSION_CURRENT", blocking=True, timeout=5)
+            if current.total == len(items):
+                break
+        assert extension(current, 6, "III") == (mission_id, 0, 0)
     finally:
         link.close()
         handle.stop()

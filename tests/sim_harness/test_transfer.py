@@ -20,6 +20,7 @@ from sim_harness.transfer import (
     MissionTransfer,
     PlanChanged,
     UploadFailed,
+    plan_id,
 )
 from tests.sim_harness.scenes import fence_items, rally_items, square_mission
 
@@ -51,7 +52,7 @@ def test_upload_requests_each_item_and_acks_accepted():
         assert messages(out) == [MissionRequest(item.seq + 1)]
         assert out.events == [ItemReceived(MissionType.MISSION, item.seq, item.seq + 1)]
     out = machine.receive(MissionItem(items[-1]), 0.0, peer=GCS)
-    assert messages(out) == [MissionAck(MissionResult.ACCEPTED)]
+    assert messages(out) == [MissionAck(MissionResult.ACCEPTED, MissionType.MISSION, plan_id(tuple(items)))]
     assert PlanChanged(MissionType.MISSION, tuple(items)) in out.events
     assert all(send.peer == GCS for send in out.sends)
     assert machine.stored(MissionType.MISSION) == tuple(items)
@@ -65,7 +66,7 @@ def test_fence_and_rally_are_separate_lists(kind, items):
     machine = MissionTransfer(max_items=20)
     upload(machine, square_mission())
     out = upload(machine, items, mission_type=kind)
-    assert messages(out) == [MissionAck(MissionResult.ACCEPTED, kind)]
+    assert messages(out) == [MissionAck(MissionResult.ACCEPTED, kind, plan_id(tuple(items)))]
     assert machine.stored(kind) == tuple(items)
     assert machine.stored(MissionType.MISSION) == tuple(square_mission())
 
@@ -123,7 +124,7 @@ def test_new_count_from_the_same_uploader_restarts_the_upload():
     machine.receive(MissionCount(3), 0.0, peer=GCS)
     machine.receive(MissionItem(items[0]), 0.0, peer=GCS)
     assert messages(machine.receive(MissionCount(len(items)), 0.1, peer=GCS)) == [MissionRequest(0)]
-    assert messages(upload(machine, items)) == [MissionAck(MissionResult.ACCEPTED)]
+    assert [m.result for m in messages(upload(machine, items))] == [MissionResult.ACCEPTED]
 
 
 def test_no_space_above_max_items():
@@ -211,7 +212,8 @@ def test_download_serves_a_snapshot_and_ardupilot_reports_home_at_seq0():
     machine = MissionTransfer(max_items=10, flavour=ARDUPILOT_FLAVOUR, home=(47.0, 8.0, 500.0))
     items = square_mission(home_item=True)
     upload(machine, items)
-    assert messages(machine.receive(MissionRequestList(), 0.0, peer=GCS)) == [MissionCount(len(items))]
+    listed = messages(machine.receive(MissionRequestList(), 0.0, peer=GCS))
+    assert listed == [MissionCount(len(items), MissionType.MISSION, plan_id(tuple(items)))]
     home = messages(machine.receive(MissionRequest(0), 0.0, peer=GCS))[0].item
     assert (home.x, home.y, home.z) == (470000000, 80000000, 500.0)
     upload(machine, square_mission(home_item=True, side_m=10), peer=OTHER)
@@ -221,6 +223,13 @@ def test_download_serves_a_snapshot_and_ardupilot_reports_home_at_seq0():
     assert legacy.int_message is False
     out = machine.receive(MissionRequest(99), 0.0, peer=GCS)
     assert messages(out) == [MissionAck(MissionResult.INVALID_SEQUENCE)]
+
+
+def test_plan_id_follows_the_content():
+    items = tuple(square_mission())
+    assert plan_id(()) == 0
+    assert plan_id(items) == plan_id(tuple(square_mission())) != 0
+    assert plan_id(items) != plan_id(tuple(square_mission(side_m=61)))
 
 
 def test_tamper_readback_changes_exactly_one_item():
