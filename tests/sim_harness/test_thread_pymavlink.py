@@ -74,3 +74,37 @@ def test_run_in_thread_heartbeat_version_and_pymavlink_upload():
         link.close()
         handle.stop()
     assert not handle.running
+
+
+def test_legacy_float_mission_item_upload_and_download_on_ardupilot():
+    """MAVProxy-era clients answer MISSION_REQUEST with float MISSION_ITEMs and download the same way."""
+    handle = run_in_thread(VehicleConfig(outs=(), autopilot="ardupilot"))
+    link = connect(handle.address)
+    items = square_mission(home_item=True)
+    try:
+        link.mav.mission_count_send(1, 1, len(items), MissionType.MISSION)
+        while True:
+            wanted = ["MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_ACK"]
+            message = link.recv_match(type=wanted, blocking=True, timeout=5)
+            assert message is not None and message.get_type() != "MISSION_REQUEST_INT"
+            if message.get_type() == "MISSION_ACK":
+                break
+            it = items[message.seq]
+            link.mav.mission_item_send(
+                1, 1, it.seq, it.frame, it.command, it.current, it.autocontinue,
+                it.param1, it.param2, it.param3, it.param4, it.x / 1e7, it.y / 1e7, it.z, it.mission_type,
+            )  # fmt: skip
+        assert message.type == mavutil.mavlink.MAV_MISSION_ACCEPTED
+        stored = handle.vehicle.mission
+        # float32 degrees keep ~1e-6 deg: the stored integers are within a few 1e-7 units of the originals.
+        assert all(abs(a.x - b.x) < 50 and abs(a.y - b.y) < 50 for a, b in zip(stored, items, strict=True))
+        link.mav.mission_request_list_send(1, 1, MissionType.MISSION)
+        assert link.recv_match(type="MISSION_COUNT", blocking=True, timeout=5).count == len(items)
+        link.mav.mission_request_send(1, 1, 2, MissionType.MISSION)
+        legacy = link.recv_match(type="MISSION_ITEM", blocking=True, timeout=5)
+        assert (
+            legacy.seq == 2 and abs(legacy.x - items[2].x / 1e7) < 1e-5 and legacy.command == items[2].command
+        )
+    finally:
+        link.close()
+        handle.stop()
