@@ -36,4 +36,8 @@ async def mavsdk_session(config: VehicleConfig | None = None, **overrides):
             await mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
             system = await mavsdk.first_autopilot(timeout_s=10.0)
             assert system is not None, "mavsdk did not discover the simulated autopilot"
-            yield Session(vehicle, system, MissionRawAsync(system))
+            session = Session(vehicle, system, MissionRawAsync(system))
+            try:
+                yield session
+            finally:
+                session.mission_raw.destroy()

@@ -97,10 +97,15 @@ def test_arm_and_start_flies_every_waypoint_in_order_and_lands(autopilot):
             assert passes_in_order(vehicle.track, waypoint_targets(items, skip_home=ardupilot))
             assert vehicle.mission_finished
             assert vehicle.position[2] == pytest.approx(HOME_ALT)
+            # ArduPilot drops to LOITER on touch-down so that mavsdk 4.1 can arm it again (see vehicle.py).
+            assert vehicle.mode == ("HOLD" if ardupilot else "MISSION")
             reached = [m.seq for m in listener.of_type("MISSION_ITEM_REACHED")]
             assert reached == list(range(1 if ardupilot else 0, len(items)))
             assert max(m.relative_alt for m in listener.of_type("GLOBAL_POSITION_INT")) > 5000
             assert vehicle.breaches.count == 0
+            if ardupilot:
+                await ActionAsync(session.system).arm()  # would abort the process in AUTO (mavsdk 4.1)
+                assert vehicle.armed
 
     run(scenario())
 
