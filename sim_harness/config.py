@@ -39,7 +39,12 @@ class Faults:
 
 @dataclass(frozen=True, slots=True)
 class VehicleConfig:
-    """Everything a `SimVehicle` needs; all endpoints default to loopback."""
+    """Everything a `SimVehicle` needs; all endpoints default to loopback.
+
+    `speedup` scales simulated flight time only: protocol timeouts (re-requests, give-up) and the link
+    faults run on the wall clock, as a ground station sees them. `seed` fixes the vehicle's UID; the
+    flight itself is deterministic. `max_items` limits each list (mission, fence, rally) separately.
+    """
 
     home: tuple[float, float, float] = DEFAULT_HOME
     outs: tuple[tuple[str, int], ...] = DEFAULT_OUTS
