@@ -112,6 +112,7 @@ class SimVehicle:
         self._transport: asyncio.DatagramTransport | None = None
         self._protocol: _Protocol | None = None
         self._task: asyncio.Task | None = None
+        self._error: Exception | None = None
         self._t0 = time.monotonic()
         self._telemetry = Telemetry(config, self._flight, self._modes, self._now, self._wire_plan_ids)
         if config.plan is not None:
@@ -147,22 +148,28 @@ class SimVehicle:
         if transport is not None:
             transport.close()
             await self._protocol.closed  # the socket is closed once the loop has run the close
+        if self._error is not None:
+            raise RuntimeError("the simulated vehicle failed while running") from self._error
 
     async def _run(self) -> None:
         next_position = next_status = self._now()
         last = time.monotonic()
         while True:
             now = time.monotonic()
-            self._simulate((now - last) * self.config.speedup)
+            try:
+                self._simulate((now - last) * self.config.speedup)
+                now_s = self._now()
+                self._emit(self._transfer.poll(now_s))
+                if now_s >= next_status:
+                    next_status = now_s + STATUS_PERIOD_S
+                    self._send_status()
+                if now_s >= next_position:
+                    next_position = now_s + POSITION_PERIOD_S
+                    self._send(self._telemetry.global_position())
+            except Exception as exc:  # keep the link alive; stop() reports the first failure
+                self._counters["tick_errors"] += 1
+                self._error = self._error or exc
             last = now
-            now_s = self._now()
-            self._emit(self._transfer.poll(now_s))
-            if now_s >= next_status:
-                next_status = now_s + STATUS_PERIOD_S
-                self._send_status()
-            if now_s >= next_position:
-                next_position = now_s + POSITION_PERIOD_S
-                self._send(self._telemetry.global_position())
             await asyncio.sleep(TICK_S)
 
     # ----- observer API ---------------------------------------------------------------------------------
@@ -210,7 +217,7 @@ class SimVehicle:
 
     @property
     def plan_ids(self) -> dict[MissionType, int]:
-        """How many times each list was replaced (what MISSION_CURRENT's mission_id would track)."""
+        """How many times each list was replaced (on the wire, MISSION_CURRENT carries CRC32 content ids)."""
         return {
             kind: self._plan_ids[kind] for kind in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
         }

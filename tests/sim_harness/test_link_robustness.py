@@ -65,3 +65,27 @@ def test_stop_closes_the_socket_and_ends_the_task():
             sock.bind(address)
 
     run(scenario())
+
+
+def test_a_failing_tick_keeps_the_link_alive_and_is_reported_on_stop():
+    async def scenario():
+        vehicle = SimVehicle(VehicleConfig(outs=()))
+        await vehicle.start()
+        calls = []
+
+        def broken(dt_s):
+            calls.append(dt_s)
+            raise ValueError("boom")
+
+        vehicle._flight.advance = broken
+        await vehicle.wait_until(lambda v: v.counters.get("tick_errors", 0) >= 3, timeout_s=5)
+        ack = await ack_after_garbage(vehicle, [])
+        assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+        try:
+            await vehicle.stop()
+        except RuntimeError as exc:
+            assert isinstance(exc.__cause__, ValueError)
+        else:
+            raise AssertionError("stop() did not report the failure")
+
+    run(scenario())
