@@ -25,8 +25,10 @@ class VehicleThread:
         self._thread.start()
         if not self._ready.wait(timeout_s):
             raise TimeoutError("the simulated vehicle did not start")
-        if self._error is not None:
-            raise self._error
+        error, self._error = self._error, None
+        if error is not None:
+            self._thread.join(1.0)
+            raise error
         return self
 
     @property
@@ -45,9 +47,13 @@ class VehicleThread:
         return future.result(timeout=10.0)
 
     def stop(self, timeout_s: float = 10.0) -> None:
+        """Stop the vehicle and join its thread; raises what the vehicle failed with, if it did."""
         if self._loop is not None and self._stop is not None and self._thread.is_alive():
             self._loop.call_soon_threadsafe(self._stop.set)
         self._thread.join(timeout_s)
+        error, self._error = self._error, None
+        if error is not None:
+            raise error
 
     def __enter__(self) -> VehicleThread:
         return self

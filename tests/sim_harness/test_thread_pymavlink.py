@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import socket
 import struct
 
 os.environ["MAVLINK20"] = "1"
 
+import pytest
 from pymavlink import mavutil
 
 from missions.records import MissionType
@@ -108,3 +110,10 @@ def test_legacy_float_mission_item_upload_and_download_on_ardupilot():
     finally:
         link.close()
         handle.stop()
+
+
+def test_run_in_thread_reports_a_bind_failure():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        with pytest.raises(OSError):
+            run_in_thread(VehicleConfig(outs=(), bind=taken.getsockname()))
