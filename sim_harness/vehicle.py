@@ -212,7 +212,11 @@ class SimVehicle:
 
     @property
     def counters(self) -> dict[str, int]:
-        """What the link did: rx_/tx_<MESSAGE> counts, uploads_accepted / uploads_failed, denied, ..."""
+        """What the link did, by key: rx_datagrams, rx_<MESSAGE>, tx_<MESSAGE>; commands and
+        command_<id>_result_<MAV_RESULT>; items_received, uploads_started, uploads_accepted (lists replaced
+        over the link, clears included), uploads_failed and upload_result_<MISSION_RESULT>, denied;
+        lists_set (set_mission / set_fence / set_rally / --plan); link_drops, rx_ignored_silent;
+        send_errors, handler_errors, tick_errors. Absent keys are 0."""
         return dict(self._counters)
 
     @property
@@ -262,15 +266,15 @@ class SimVehicle:
 
     def set_mission(self, items) -> None:
         """Store a mission as if a ground station had uploaded it."""
-        self._handle(self._transfer.replace(MissionType.MISSION, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.MISSION, tuple(items)), from_link=False)
 
     def set_fence(self, items) -> None:
         """Store a fence as if a ground station had uploaded it."""
-        self._handle(self._transfer.replace(MissionType.FENCE, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.FENCE, tuple(items)), from_link=False)
 
     def set_rally(self, items) -> None:
         """Store rally points as if a ground station had uploaded them."""
-        self._handle(self._transfer.replace(MissionType.RALLY, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.RALLY, tuple(items)), from_link=False)
 
     def _preload(self, plan) -> None:
         from missions import fence_to_items, mission_to_items, rally_to_items
@@ -370,14 +374,15 @@ class SimVehicle:
 
     def _emit(self, output: Output) -> None:
         """Act on the transfer machine's events first (a fault may silence the link), then send."""
-        self._handle(output)
+        self._handle(output, from_link=True)
         for send in output.sends:
             self._send(from_transfer(send.message, send.peer), to=send.peer)
 
-    def _handle(self, output: Output) -> None:
+    def _handle(self, output: Output, *, from_link: bool) -> None:
         for event in output.events:
             match event:
                 case PlanChanged():
+                    self._counters["uploads_accepted" if from_link else "lists_set"] += 1
                     self._plan_changed(event)
                 case ItemReceived():
                     self._counters["items_received"] += 1
@@ -391,7 +396,6 @@ class SimVehicle:
                     self._counters["denied"] += 1
 
     def _plan_changed(self, event: PlanChanged) -> None:
-        self._counters["uploads_accepted"] += 1
         self._plan_ids[event.mission_type] += 1
         if event.mission_type == MissionType.MISSION:
             self._flight.set_mission(event.items)

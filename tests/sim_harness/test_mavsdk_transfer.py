@@ -64,6 +64,7 @@ def test_mission_fence_rally_round_trip(autopilot):
             assert same_items(await raw.download_geofence(), fence)
             assert same_items(await raw.download_rallypoints(), rally)
             assert vehicle.plan_ids == {MissionType.MISSION: 1, MissionType.FENCE: 1, MissionType.RALLY: 1}
+            assert vehicle.counters["uploads_accepted"] == 3
 
     run(scenario())
 

@@ -46,6 +46,8 @@ def test_config_plan_preloads_every_list(autopilot):
             assert same_items(vehicle.fence, missions.fence_to_items(doc.fence))
             assert same_items(vehicle.rally, missions.rally_to_items(doc.rally))
             assert vehicle.breaches.count == 0
+            counters = vehicle.counters
+            assert counters["lists_set"] == 3 and "uploads_accepted" not in counters
 
     run(scenario())
 
