@@ -96,6 +96,9 @@ def shortest_path(
                     goal_ok = goal_ok and float(_cross(d_in, rg)) * np.sign(side) >= -tol * din_len * glen
         cand &= dist_to > 0.0
         ids = np.flatnonzero(cand)
+        chunk_order, chunk_dist = active.chunks_by_distance(a)
+        own = int(scene.vertex_entity[vid[v]]) if v < n else -1
+        ids = ids[~active.shadowed(a, own, chunk_order, pos[ids], dist_to[ids])]
         keys = dist + dist_to[ids] + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)
@@ -103,7 +106,6 @@ def shortest_path(
         if not len(ids):
             return
         order = np.argsort(keys, kind="stable")
-        chunk_order, chunk_dist = active.chunks_by_distance(a)
         queues[v] = _Queue(keys[order], ids[order], chunk_order, chunk_dist)
         heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
 

@@ -21,6 +21,8 @@ from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 4.0
+SHADOW_CHUNKS = 24  # nearest chunks whose convex obstacles cast shadows at each settled node
+SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
 
@@ -46,6 +48,9 @@ class Scene:
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
     chunk_scale: float  # a typical chunk size: the first ring radius of the staged test
+    entity_start: np.ndarray  # first vertex id of each entity (fence region last)
+    entity_stop: np.ndarray
+    convex: np.ndarray  # (len(entities) + 1,) bool: a single convex ring (the fence region: False)
 
 
 def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -115,6 +120,9 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_entity=vertex_entity[chunk_start],
         chunk_box=box,
         chunk_scale=scale,
+        entity_start=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left"),
+        entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
+        convex=np.append(_convex(entities), False),
     )
 
 
@@ -122,6 +130,16 @@ def _object_array(items: tuple[BaseGeometry, ...]) -> np.ndarray:
     arr = np.empty(len(items), dtype=object)
     arr[:] = list(items)
     return arr
+
+
+def _convex(geoms: np.ndarray) -> np.ndarray:
+    """True for polygons without holes that equal their convex hull."""
+    if not len(geoms):
+        return np.zeros(0, dtype=bool)
+    area = shapely.area(geoms)
+    hull = shapely.area(shapely.convex_hull(geoms))
+    plain = (shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+    return plain & (hull - area <= 1e-12 * hull)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -137,6 +155,8 @@ class Active:
     chunk_start: np.ndarray
     chunk_stop: np.ndarray
     chunk_box: np.ndarray
+    chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
+    chunk_entity: np.ndarray
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
 
@@ -148,6 +168,37 @@ class Active:
         dist = np.hypot(dx, dy)
         order = np.argsort(dist)
         return order, dist[order]
+
+    def shadowed(
+        self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
+    ) -> np.ndarray:
+        """True for each end that a nearby convex obstacle hides from ``a`` (so the segment is blocked).
+
+        For a convex obstacle seen from outside, every ray strictly inside its angular extent crosses
+        its interior, which lies within the distance of its farthest vertex; an end beyond that, in
+        that angular range, is hidden. ``own`` is the entity ``a`` lies on (-1 for none).
+        """
+        scene = self.scene
+        near = np.unique(self.chunk_entity[chunk_order[:SHADOW_CHUNKS]])
+        near = near[scene.convex[near] & (near != own)]
+        hidden = np.zeros(len(ends), dtype=bool)
+        if not len(near) or not len(ends):
+            return hidden
+        start, stop = scene.entity_start[near], scene.entity_stop[near]
+        count = stop - start
+        verts = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
+        rel = scene.vertex[verts] - a
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        first = np.cumsum(count) - count
+        ref = ang[first]
+        turn = (ang - np.repeat(ref, count) + np.pi) % (2 * np.pi) - np.pi
+        lo = np.minimum.reduceat(turn, first) + SHADOW_EPS
+        hi = np.maximum.reduceat(turn, first) - SHADOW_EPS
+        far = np.maximum.reduceat(np.hypot(rel[:, 0], rel[:, 1]), first) + self.tol
+        theta = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
+        turn = (theta[:, None] - ref[None, :] + np.pi) % (2 * np.pi) - np.pi
+        hidden = ((turn > lo) & (turn < hi) & (dist[:, None] > far)).any(axis=1)
+        return hidden
 
     def fan_status(
         self,
@@ -190,15 +241,11 @@ class Active:
         count_segments = len(ends)
         status = np.full(count_segments, VISIBLE, dtype=np.int8)
         tol = self.tol
-        box = self.chunk_box[chunks]
         ax, ay = float(a[0]), float(a[1])
         ex, ey = ends[:, 0], ends[:, 1]
-        hit = (
-            (box[None, :, 0] <= np.maximum(ex, ax)[:, None] + tol)
-            & (box[None, :, 2] >= np.minimum(ex, ax)[:, None] - tol)
-            & (box[None, :, 1] <= np.maximum(ey, ay)[:, None] + tol)
-            & (box[None, :, 3] >= np.minimum(ey, ay)[:, None] - tol)
-        )
+        # boxes as (minx, miny, -maxx, -maxy) against (maxx, maxy, -minx, -miny) of each segment
+        reach = np.concatenate([np.maximum(ends, a), -np.minimum(ends, a)], axis=1) + tol
+        hit = (self.chunk_key[chunks][None, :, :] <= reach[:, None, :]).all(axis=2)
         seg, col = np.nonzero(hit)
         if not len(seg):
             return status
@@ -262,6 +309,8 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_start=scene.chunk_start[chunks],
         chunk_stop=scene.chunk_stop[chunks],
         chunk_box=scene.chunk_box[chunks],
+        chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
+        chunk_entity=scene.chunk_entity[chunks],
         nodes=nodes,
         tol=tol,
     )
