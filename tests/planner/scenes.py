@@ -180,6 +180,78 @@ WALLED_IN = Scene(
     feasible=False,
 )
 
+GRID = tuple(box(x, y, x + 4, y + 4) for x in range(0, 40, 8) for y in range(0, 40, 8))
+
+ALIGNED_GRID = Scene("aligned grid, diagonal", start=(-2.0, 6.0), goal=(42.0, 30.0), obstacles=GRID)
+
+ALIGNED_GRID_MARGIN = Scene(
+    "aligned grid with margin",
+    start=(-3.0, -3.0),
+    goal=(27.0, 27.0),
+    obstacles=tuple(g for g in GRID if g.bounds[2] < 25 and g.bounds[3] < 25),
+    margin=1.0,
+)
+
+START_AT_VERTEX = Scene(
+    "start at a vertex, goal on an edge", start=(4.0, 4.0), goal=(30.0, 36.0), obstacles=GRID
+)
+
+POCKET = Scene(
+    "inside a ring-shaped obstacle",
+    start=(7.0, 7.0),
+    goal=(23.0, 20.0),
+    obstacles=(
+        Polygon(box(0, 0, 30, 30).exterior.coords, [box(5, 5, 25, 25).exterior.coords]),
+        box(12, 8, 14, 22),
+    ),
+)
+
+FENCE_WITH_HOLE = Scene(
+    "fence with a hole",
+    start=(0.0, 0.0),
+    goal=(40.0, 40.0),
+    obstacles=(box(35, 20, 37, 50),),
+    fence=Polygon(box(-10, -10, 60, 60).exterior.coords, [box(10, 10, 30, 30).exterior.coords]),
+    margin=2.0,
+)
+
+CROSSING_FENCE = Scene(
+    "obstacle across the fence edge",
+    start=(0.0, 0.0),
+    goal=(40.0, 0.0),
+    obstacles=(box(15, -20, 20, 5),),
+    fence=box(-5, -10, 45, 10),
+    margin=1.0,
+)
+
+# an obstacle whose tip touches the fence: the touching point is no passage
+FENCE_PINCH = Scene(
+    "tip touching the fence",
+    start=(5.0, 5.0),
+    goal=(35.0, 5.0),
+    obstacles=([(18, -5), (22, -5), (20, 10)],),
+    fence=box(0, 0, 40, 10),
+    feasible=False,
+)
+
+DIAMOND_WALL = Scene(
+    "wall of diamonds touching tip to tip",
+    start=(5.0, 5.0),
+    goal=(35.0, 5.0),
+    obstacles=tuple(Polygon([(20, y), (22, y + 2), (20, y + 4), (18, y + 2)]) for y in range(0, 12, 4)),
+    fence=box(0, 0, 40, 12),
+    feasible=False,
+)
+
+DIAMOND_WALL_GAP = Scene(
+    "wall of diamonds with a gap at the fence",
+    start=(5.0, 5.0),
+    goal=(35.0, 5.0),
+    obstacles=DIAMOND_WALL.obstacles,
+    fence=box(0, 0, 40, 12.5),
+    length=2 * math.hypot(15.0, 7.0),
+)
+
 SCENES = (
     CORRIDOR,
     PINCH_POINT,
@@ -195,6 +267,15 @@ SCENES = (
     GRAZE,
     MARGIN_FIELD,
     WALLED_IN,
+    ALIGNED_GRID,
+    ALIGNED_GRID_MARGIN,
+    START_AT_VERTEX,
+    POCKET,
+    FENCE_WITH_HOLE,
+    CROSSING_FENCE,
+    FENCE_PINCH,
+    DIAMOND_WALL,
+    DIAMOND_WALL_GAP,
     shifted(CONCAVE, 5e5, 4e6, "concave obstacles at (5e5, 4e6)"),
     shifted(L_FENCE_MARGIN, 5e5, 4e6, "L-shaped fence with margin at (5e5, 4e6)"),
     shifted(PINCH_POINT, 5e5, 4e6, "pinch point at (5e5, 4e6)"),

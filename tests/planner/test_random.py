@@ -101,3 +101,33 @@ def test_hypothesis_overlapping_polygons(polys, start, goal):
     assert_feasible(result, start, goal, polys)
     assert result.length == pytest.approx(naive_length(start, goal, polys), rel=REL)
     assert result.length == pytest.approx(planner.plan(start, goal, polys, method="vg").length, rel=REL)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    polys=st.lists(polygon, min_size=1, max_size=4),
+    start=st.tuples(st.floats(0, 100), st.floats(0, 100)),
+    goal=st.tuples(st.floats(0, 100), st.floats(0, 100)),
+    margin=st.floats(0.1, 3.0),
+    offset=st.sampled_from([(0.0, 0.0), (5e5, 4e6), (-3e6, 2e5)]),
+)
+def test_hypothesis_margin_fence_and_offset(polys, start, goal, margin, offset):
+    from shapely import affinity
+
+    fence = box(-10, -10, 110, 110)
+    moved = [affinity.translate(p, *offset) for p in polys]
+    s = (start[0] + offset[0], start[1] + offset[1])
+    t = (goal[0] + offset[0], goal[1] + offset[1])
+    fence_moved = affinity.translate(fence, *offset)
+    try:
+        here = planner.plan(start, goal, polys, fence=fence, margin=margin)
+    except planner.NoPathError as exc:
+        with pytest.raises(planner.NoPathError):
+            planner.plan(s, t, moved, fence=fence_moved, margin=margin)
+        assert "inside obstacle" in exc.reason or naive_length(start, goal, polys, fence, margin) is None
+        return
+    assert_feasible(here, start, goal, polys, fence, margin)
+    assert here.length == pytest.approx(naive_length(start, goal, polys, fence, margin), rel=REL)
+    there = planner.plan(s, t, moved, fence=fence_moved, margin=margin)
+    assert_feasible(there, s, t, moved, fence_moved, margin)
+    assert there.length == pytest.approx(here.length, rel=REL)

@@ -14,10 +14,17 @@ from tests.planner.scenes import NARROW_GAP_CLOSED, NARROW_GAP_OPEN, SCENES, Sce
 REL = 1e-9
 
 
+_ORACLE: dict[str, float | None] = {}
+
+
 def expected_length(scene: Scene) -> float | None:
     if scene.length is not None:
         return scene.length
-    return naive_length(scene.start, scene.goal, scene.obstacles, scene.fence, scene.margin)
+    if scene.name not in _ORACLE:
+        _ORACLE[scene.name] = naive_length(
+            scene.start, scene.goal, scene.obstacles, scene.fence, scene.margin
+        )
+    return _ORACLE[scene.name]
 
 
 @pytest.mark.parametrize("scene", SCENES, ids=lambda s: s.name)
