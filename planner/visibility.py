@@ -21,7 +21,7 @@ from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 4.0
-SHADOW_CHUNKS = 24  # nearest chunks whose convex obstacles cast shadows at each settled node
+SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
