@@ -171,6 +171,19 @@ def deflate(fence: BaseGeometry, margin: float) -> BaseGeometry:
     return shapely.buffer(fence, -margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
 
 
+def object_array(items: Iterable[Any]) -> np.ndarray:
+    """A 1-D numpy object array of geometries (what shapely's vectorised functions take)."""
+    items = list(items)
+    arr = np.empty(len(items), dtype=object)
+    arr[:] = items
+    return arr
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The z component of the cross product of 2-D vectors (last axis), vectorised."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
 def translate(geoms: Any, offset: np.ndarray) -> Any:
     """Geometry (or an array of it) shifted by ``-offset``: to the local frame."""
     return shapely.transform(geoms, lambda coords: coords - offset)

@@ -17,6 +17,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from planner.geometry import object_array
+
 SEAL_FRACTION = 1e-3
 TUCK = 1e-6  # radians
 MAX_ROUNDS = 4
@@ -125,7 +127,7 @@ def _is_simple(geoms: np.ndarray) -> np.ndarray:
 
 def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tuple[int, ...]]]:
     """Disjoint blocked regions without pinches, each with the inputs it holds."""
-    pieces = np.asarray(inflated, dtype=object)
+    pieces = object_array(inflated)
     owners: list[tuple[int, ...]] = [(i,) for i in range(len(pieces))]
     for _ in range(MAX_ROUNDS):
         entities, members, seals, seal_owners = [], [], [], []
@@ -147,7 +149,7 @@ def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tup
             members.append(owner)
         if not seals:
             return entities, members
-        pieces = np.asarray(entities + seals, dtype=object)
+        pieces = object_array(entities + seals)
         owners = members + seal_owners
     raise AssertionError("pinch sealing did not settle")  # pragma: no cover
 
@@ -160,7 +162,7 @@ def merge(inflated: np.ndarray, fence: BaseGeometry | None) -> Blocked:
     region = fence
     region_members: set[int] = set()
     for _ in range(MAX_ROUNDS):
-        arr = np.asarray(entities, dtype=object)
+        arr = object_array(entities)
         inside = np.flatnonzero(shapely.intersects(region, arr)) if len(arr) else np.zeros(0, np.intp)
         edge = shapely.boundary(region)
         meets_edge = shapely.intersects(edge, arr[inside]) if len(inside) else np.zeros(0, bool)

@@ -17,14 +17,11 @@ import itertools
 
 import numpy as np
 
+from planner.geometry import cross
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
@@ -77,23 +74,23 @@ def shortest_path(
         dist_to = np.hypot(rel[:, 0], rel[:, 1])
         band = tol * dist_to
         # tangent at the candidate: its ring neighbours not on opposite sides of the line
-        cand &= _not_opposite(_cross(rel, prev - a), _cross(rel, nxt - a), band)
+        cand &= _not_opposite(cross(rel, prev - a), cross(rel, nxt - a), band)
         goal_ok = True
         if v < n:
             # tangent at v, and taut: the path bends only around v's own corner
             pa, na = prev[v] - a, nxt[v] - a
-            cand &= _not_opposite(_cross(rel, pa), _cross(rel, na), band)
+            cand &= _not_opposite(cross(rel, pa), cross(rel, na), band)
             rg = goal - a
             glen = float(np.hypot(*rg))
-            goal_ok = bool(_not_opposite(_cross(rg, pa), _cross(rg, na), tol * glen))
+            goal_ok = bool(_not_opposite(cross(rg, pa), cross(rg, na), tol * glen))
             if via >= 0:
                 d_in = a - pos[via]
                 din_len = float(np.hypot(*d_in))
-                side = float(_cross(d_in, pa) + _cross(d_in, na))
+                side = float(cross(d_in, pa) + cross(d_in, na))
                 if abs(side) > tol * din_len * (np.hypot(*pa) + np.hypot(*na)):
-                    turn = _cross(d_in, rel)
+                    turn = cross(d_in, rel)
                     cand &= turn * np.sign(side) >= -tol * din_len * dist_to
-                    goal_ok = goal_ok and float(_cross(d_in, rg)) * np.sign(side) >= -tol * din_len * glen
+                    goal_ok = goal_ok and float(cross(d_in, rg)) * np.sign(side) >= -tol * din_len * glen
         cand &= dist_to > 0.0
         ids = np.flatnonzero(cand)
         chunk_order, chunk_dist = active.chunks_by_distance(a)

@@ -21,6 +21,7 @@ from planner.geometry import (
     as_polygonal,
     deflate,
     inflate,
+    object_array,
     translate,
 )
 from planner.merge import merge
@@ -30,12 +31,6 @@ from planner.visibility import activate, build_scene
 
 METHODS = ("vg", "esovg", "iesovg")
 TOLERANCE = 1e-9  # relative to the extent of the local frame
-
-
-def _object_array(items: list[Any]) -> np.ndarray:
-    arr = np.empty(len(items), dtype=object)
-    arr[:] = items
-    return arr
 
 
 def _local_origin(geoms: np.ndarray) -> np.ndarray:
@@ -76,8 +71,8 @@ class ConfigurationSpace:
         polys = as_obstacles(obstacles)
         fence_poly = as_polygonal(fence, "fence") if fence is not None else None
         everything = polys + ([fence_poly] if fence_poly is not None else [])
-        self._origin = _local_origin(_object_array(everything))
-        self._obstacles = translate(_object_array(polys), self._origin)
+        self._origin = _local_origin(object_array(everything))
+        self._obstacles = translate(object_array(polys), self._origin)
         self._obstacle_tree = shapely.STRtree(self._obstacles)
         self._inflated = inflate(self._obstacles, self._margin)
         self._inflated_tree = shapely.STRtree(self._inflated)

@@ -17,6 +17,7 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
+from planner.geometry import cross, object_array
 from planner.merge import Blocked
 
 CHUNK = 8
@@ -65,10 +66,10 @@ def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, n
 
 def build_scene(blocked: Blocked) -> Scene:
     """Arrays for ``blocked`` (built once per configuration space)."""
-    entities = _object_array(blocked.entities)
+    entities = object_array(blocked.entities)
     coords, ring, ring_geom = _ring_arrays(entities, free_inside=False)
     if blocked.region is not None and not blocked.region.is_empty:
-        rc, rr, _ = _ring_arrays(_object_array((blocked.region,)), free_inside=True)
+        rc, rr, _ = _ring_arrays(object_array((blocked.region,)), free_inside=True)
         offset = int(ring.max()) + 1 if len(ring) else 0
         coords = np.concatenate([coords, rc])
         ring = np.concatenate([ring, rr + offset])
@@ -83,7 +84,7 @@ def build_scene(blocked: Blocked) -> Scene:
     nxt = vertex[nxt_id]
     prev = vertex[prev_id]
     vertex_entity = ring_geom[ring] if m else np.zeros(0, dtype=np.intp)
-    nodes = np.flatnonzero(_cross(vertex - prev, nxt - vertex) < 0.0)
+    nodes = np.flatnonzero(cross(vertex - prev, nxt - vertex) < 0.0)
     # chunks: runs of up to CHUNK consecutive edges of one ring
     if m:
         key = ring * (int(sizes.max()) // CHUNK + 1) + local // CHUNK
@@ -126,12 +127,6 @@ def build_scene(blocked: Blocked) -> Scene:
     )
 
 
-def _object_array(items: tuple[BaseGeometry, ...]) -> np.ndarray:
-    arr = np.empty(len(items), dtype=object)
-    arr[:] = list(items)
-    return arr
-
-
 def _convex(geoms: np.ndarray) -> np.ndarray:
     """True for polygons without holes that equal their convex hull."""
     if not len(geoms):
@@ -140,10 +135,6 @@ def _convex(geoms: np.ndarray) -> np.ndarray:
     hull = shapely.area(shapely.convex_hull(geoms))
     plain = (shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
     return plain & (hull - area <= 1e-12 * hull)
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 @dataclass(frozen=True, slots=True)

@@ -7,7 +7,7 @@ Each scene has a start, a goal, obstacles, an optional fence and margin, and eit
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from shapely.geometry import MultiPolygon, Polygon, box
@@ -243,12 +243,11 @@ DIAMOND_WALL = Scene(
     feasible=False,
 )
 
-DIAMOND_WALL_GAP = Scene(
-    "wall of diamonds with a gap at the fence",
-    start=(5.0, 5.0),
-    goal=(35.0, 5.0),
-    obstacles=DIAMOND_WALL.obstacles,
+DIAMOND_WALL_GAP = replace(
+    DIAMOND_WALL,
+    name="wall of diamonds with a gap at the fence",
     fence=box(0, 0, 40, 12.5),
+    feasible=True,
     length=2 * math.hypot(15.0, 7.0),
 )
 
