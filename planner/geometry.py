@@ -151,8 +151,7 @@ def _batch_polygons(arrays: list[np.ndarray]) -> list[Polygon | None]:
         polys = shapely.polygons(shapely.linearrings(coords, indices=owner))
     except (shapely.errors.GEOSException, ValueError):
         return [None] * len(arrays)
-    good = shapely.area(shapely.convex_hull(polys)) > 0
-    good &= shapely.is_valid(polys) & (shapely.area(polys) > 0)
+    good = shapely.is_valid(polys) & (shapely.area(polys) > 0)
     polys = shapely.remove_repeated_points(polys)
     return [p if ok else None for p, ok in zip(polys, good, strict=True)]
 
@@ -174,9 +173,7 @@ def deflate(fence: BaseGeometry, margin: float) -> BaseGeometry:
 def object_array(items: Iterable[Any]) -> np.ndarray:
     """A 1-D numpy object array of geometries (what shapely's vectorised functions take)."""
     items = list(items)
-    arr = np.empty(len(items), dtype=object)
-    arr[:] = items
-    return arr
+    return np.fromiter(items, dtype=object, count=len(items))
 
 
 def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -84,7 +84,8 @@ def build_scene(blocked: Blocked) -> Scene:
     nxt = vertex[nxt_id]
     prev = vertex[prev_id]
     vertex_entity = ring_geom[ring] if m else np.zeros(0, dtype=np.intp)
-    nodes = np.flatnonzero(cross(vertex - prev, nxt - vertex) < 0.0)
+    turn = cross(vertex - prev, nxt - vertex)
+    nodes = np.flatnonzero(turn < 0.0)
     # chunks: runs of up to CHUNK consecutive edges of one ring
     if m:
         key = ring * (int(sizes.max()) // CHUNK + 1) + local // CHUNK
@@ -123,18 +124,23 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_scale=scale,
         entity_start=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left"),
         entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
-        convex=np.append(_convex(entities), False),
+        convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
     )
 
 
-def _convex(geoms: np.ndarray) -> np.ndarray:
-    """True for polygons without holes that equal their convex hull."""
-    if not len(geoms):
-        return np.zeros(0, dtype=bool)
-    area = shapely.area(geoms)
-    hull = shapely.area(shapely.convex_hull(geoms))
-    plain = (shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
-    return plain & (hull - area <= 1e-12 * hull)
+def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count: int) -> np.ndarray:
+    """True for each of ``count`` entities with a single ring that never turns left (no reflex corner)."""
+    if not len(turn):
+        return np.zeros(count, dtype=bool)
+    reflex = np.bincount(vertex_entity, weights=turn > 0.0, minlength=count)[:count]
+    first_ring = np.full(count, -1)
+    last_ring = np.full(count, -1)
+    starts = np.searchsorted(vertex_entity, np.arange(count), side="left")
+    stops = np.searchsorted(vertex_entity, np.arange(count), side="right")
+    nonempty = stops > starts
+    first_ring[nonempty] = ring[starts[nonempty]]
+    last_ring[nonempty] = ring[stops[nonempty] - 1]
+    return nonempty & (reflex == 0) & (first_ring == last_ring)
 
 
 @dataclass(frozen=True, slots=True)
