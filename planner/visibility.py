@@ -187,14 +187,25 @@ class Active:
         rel = scene.vertex[verts] - a
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         first = np.cumsum(count) - count
-        ref = ang[first]
-        turn = (ang - np.repeat(ref, count) + np.pi) % (2 * np.pi) - np.pi
-        lo = np.minimum.reduceat(turn, first) + SHADOW_EPS
-        hi = np.maximum.reduceat(turn, first) - SHADOW_EPS
-        far = np.maximum.reduceat(np.hypot(rel[:, 0], rel[:, 1]), first) + self.tol
-        theta = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
-        turn = (theta[:, None] - ref[None, :] + np.pi) % (2 * np.pi) - np.pi
-        hidden = ((turn > lo) & (turn < hi) & (dist[:, None] > far)).any(axis=1)
+        group = np.repeat(np.arange(len(near)), count)
+        turn = (ang - ang[first][group] + np.pi) % (2 * np.pi) - np.pi
+        # the extreme rays of each obstacle's angular extent, as vectors to its extreme vertices
+        order = np.argsort(group * 8.0 + turn)
+        left = rel[order[first]]
+        right = rel[order[first + count - 1]]
+        reach = np.hypot(rel[:, 0], rel[:, 1])
+        far = np.maximum.reduceat(reach, first) + self.tol
+        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
+        far[np.minimum.reduceat(reach, first) <= self.tol] = np.inf
+        rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
+        slack = SHADOW_EPS * dist[:, None]
+        past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
+        before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
+        hidden = (
+            (past_left > slack * np.hypot(left[:, 0], left[:, 1]))
+            & (before_right > slack * np.hypot(right[:, 0], right[:, 1]))
+            & (dist[:, None] > far)
+        ).any(axis=1)
         return hidden
 
     def fan_status(
