@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planner.geometry import object_array
@@ -97,18 +97,19 @@ def _seals(geom: BaseGeometry, *, free_inside: bool) -> list[Polygon]:
         p = coords[at[0]]
         to_prev, to_next = prev[at] - p, nxt[at] - p
         reach = SEAL_FRACTION * float(min(np.min(np.hypot(*to_prev.T)), np.min(np.hypot(*to_next.T))))
-        # Blocked space lies on the right of each ring: its wedge at p sweeps counter-clockwise from the
-        # direction of the previous vertex to the direction of the next one. Free wedges are the gaps.
-        first = np.arctan2(to_prev[:, 1], to_prev[:, 0]) % two_pi
-        last = first + (np.arctan2(to_next[:, 1], to_next[:, 0]) - first) % two_pi
-        order = np.argsort(first)
-        for j, k in zip(order, np.roll(order, -1), strict=True):
-            gap = (first[k] - last[j]) % two_pi
-            if 0.0 < gap < np.pi:
-                # the sides lean a hair into the neighbouring blocked wedges so the seal overlaps them
-                # (an exact fit would leave rounding slivers)
-                ta = last[j] - min(TUCK, (last[j] - first[j]) / 4.0)
-                tb = first[k] + min(TUCK, (last[k] - first[k]) / 4.0)
+        # The edges at p split the plane into sectors, each blocked or free (a probe tells); a free
+        # sector narrower than 180 degrees gets a seal whose sides lean a hair into the neighbouring
+        # sectors (an exact fit would leave rounding slivers).
+        ends = np.concatenate([to_prev, to_next])
+        angles = np.unique(np.arctan2(ends[:, 1], ends[:, 0]))
+        sweeps = (np.roll(angles, -1) - angles) % two_pi
+        for i, (start, sweep) in enumerate(zip(angles, sweeps, strict=True)):
+            mid = start + sweep / 2.0
+            probe = Point(p[0] + reach * np.cos(mid), p[1] + reach * np.sin(mid))
+            free = geom.contains(probe) if free_inside else not geom.covers(probe)
+            if free and 0.0 < sweep < np.pi:
+                ta = start - min(TUCK, sweeps[i - 1] / 4.0)
+                tb = start + sweep + min(TUCK, sweeps[(i + 1) % len(sweeps)] / 4.0)
                 a = p + reach * np.array([np.cos(ta), np.sin(ta)])
                 b = p + reach * np.array([np.cos(tb), np.sin(tb)])
                 seals.append(Polygon([tuple(p), tuple(a), tuple(b)]))

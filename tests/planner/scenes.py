@@ -251,6 +251,30 @@ DIAMOND_WALL_GAP = replace(
     length=2 * math.hypot(15.0, 7.0),
 )
 
+MULTI_PINCH = Scene(
+    "one multipolygon whose parts touch",
+    start=(0.5, 1.5),
+    goal=(1.5, 0.5),
+    obstacles=(MultiPolygon([box(0, 0, 1, 1), box(1, 1, 2, 2)]),),
+    length=2.0 + math.sqrt(2.0),
+)
+
+FENCE_PARTS_TOUCH = Scene(
+    "fence of two squares touching at a corner",
+    start=(0.5, 1.5),
+    goal=(1.5, 0.5),
+    fence=MultiPolygon([box(0, 1, 1, 2), box(1, 0, 2, 1)]),
+    feasible=False,
+)
+
+HOLE_TOUCHES_SHELL = Scene(
+    "start in a hole that touches its shell",
+    start=(5.0, 1.5),
+    goal=(5.0, -5.0),
+    obstacles=(Polygon(box(0, 0, 10, 10).exterior.coords, [[(5, 0), (6, 2), (4, 2)]]),),
+    feasible=False,
+)
+
 SCENES = (
     CORRIDOR,
     PINCH_POINT,
@@ -275,6 +299,9 @@ SCENES = (
     FENCE_PINCH,
     DIAMOND_WALL,
     DIAMOND_WALL_GAP,
+    MULTI_PINCH,
+    FENCE_PARTS_TOUCH,
+    HOLE_TOUCHES_SHELL,
     shifted(CONCAVE, 5e5, 4e6, "concave obstacles at (5e5, 4e6)"),
     shifted(L_FENCE_MARGIN, 5e5, 4e6, "L-shaped fence with margin at (5e5, 4e6)"),
     shifted(PINCH_POINT, 5e5, 4e6, "pinch point at (5e5, 4e6)"),
