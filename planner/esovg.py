@@ -24,8 +24,9 @@ ESOVG plans among the obstacles that touch S only. Certificate: a path that is s
 subset of the obstacles and meets none of the others is feasible, hence shortest, among all of them
 (the paper's test "the path lies inside S" implies this; "no leg meets an obstacle left out" is
 sharper). IESOVG starts at ``rho`` and, while the certificate fails, adds the obstacles the path hit
-and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, or when a round adds nothing, it plans on
-the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
+and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, when a round adds nothing, or when a later
+round's subset holds more than half of the obstacles (a pruned search would cost about as much), it
+plans on the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import shapely
 from shapely.geometry import Polygon
 
 FULL_MAP_RHO = 180.0
+FULL_MAP_SHARE = 0.5  # after the first round, a subset holding more than this share goes to the full map
 
 Path = list[np.ndarray]
 
@@ -96,7 +98,8 @@ def iterate(
         k += 1
         if rho < FULL_MAP_RHO:
             mask[tree.query(rhombus(start, goal, rho), predicate="intersects")] = True
-        if rho >= FULL_MAP_RHO or (searched is not None and np.array_equal(mask, searched)):
+        adds_nothing = searched is not None and np.array_equal(mask, searched)
+        if rho >= FULL_MAP_RHO or adds_nothing or (k > 1 and mask.sum() > FULL_MAP_SHARE * total):
             mask = np.ones(total, dtype=bool)
             return Rounds(search(mask), mask, FULL_MAP_RHO, k, True)
         path = search(mask)

@@ -65,6 +65,9 @@ def test_slalom_widens_and_stays_exact():
     assert ies.length == pytest.approx(vg.length, rel=REL)
     assert ies.length == pytest.approx(naive_length(start, goal, walls), rel=REL)
     assert ies.iterations > 1 and ies.optimal
+    fallback = planner.plan(start, goal, walls, method="iesovg", rho_step=170.0)
+    assert fallback.rho == 180.0 and fallback.iterations == 2 and fallback.obstacles_used == len(walls)
+    assert fallback.length == pytest.approx(vg.length, rel=REL)
     with pytest.raises(planner.NoPathError, match="left out"):
         planner.plan(start, goal, walls, method="esovg")
 
