@@ -87,7 +87,7 @@ polygon = st.builds(
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     polys=st.lists(polygon, min_size=1, max_size=7),
     start=st.tuples(st.floats(0, 100), st.floats(0, 100)),
@@ -106,7 +106,7 @@ def test_hypothesis_overlapping_polygons(polys, start, goal):
     assert result.length == pytest.approx(planner.plan(start, goal, polys, method="vg").length, rel=REL)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     polys=st.lists(polygon, min_size=1, max_size=4),
     start=st.tuples(st.floats(0, 100), st.floats(0, 100)),
