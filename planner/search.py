@@ -2,12 +2,14 @@
 
 When a node is settled, its candidate successors are filtered in one vectorised pass — the segment
 must be tangent at both ends (bitangent), the path must stay taut at the node (it may only bend around
-the obstacle corner it touches) — and sorted by their A* key. The heap holds one entry per settled node
-pointing at its next unexamined candidate, so visibility is tested only for the candidates the search
-actually reaches, one segment at a time, in key order. With a consistent heuristic the first visible
-candidate popped for a node fixes that node's distance, so it is settled at once. Visibility is
-evaluated in small, growing batches of a queue's next candidates (one vectorised call each, against only
-the edge chunks within reach), and the answers are kept for when the search gets there.
+the obstacle corner it touches), and the candidate must not sit in the shadow of a nearby convex
+obstacle — and sorted by their A* key (distance so far + segment + straight line to the goal). The
+heap holds one entry per settled node pointing at its next unexamined candidate, so visibility is
+tested only for the candidates the search actually reaches, in key order. With a consistent
+heuristic the first visible candidate popped for a node fixes that node's distance, so it is settled
+at once. Visibility is evaluated in small, growing batches of a queue's next candidates (one
+vectorised call each, against only the edge chunks within reach), and the answers are kept for when
+the search gets there.
 """
 
 from __future__ import annotations
@@ -44,9 +46,13 @@ class _Queue:
 
 
 def shortest_path(
-    active: Active, start: np.ndarray, goal: np.ndarray, *, heuristic: bool | None = True
+    active: Active, start: np.ndarray, goal: np.ndarray, *, heuristic: str | None = "euclidean"
 ) -> list[np.ndarray] | None:
-    """The shortest collision-free polyline from start to goal among the active geometry, or None."""
+    """The shortest collision-free polyline from start to goal among the active geometry, or None.
+
+    ``heuristic="euclidean"`` is A* with the straight-line distance to the goal (consistent, so the
+    result is exact); ``heuristic=None`` is Dijkstra.
+    """
     scene = active.scene
     nodes = active.nodes
     n = len(nodes)
@@ -55,6 +61,8 @@ def shortest_path(
     vid = np.append(nodes, [-1, -1])
     prev = scene.prev[nodes]
     nxt = scene.next[nodes]
+    if heuristic not in ("euclidean", None):
+        raise ValueError(f"heuristic must be 'euclidean' or None, got {heuristic!r}")
     h = np.hypot(*(pos - goal).T) if heuristic else np.zeros(n + 2)
     tol = active.tol
     g = np.full(n + 2, np.inf)
