@@ -2,15 +2,17 @@
 
 Every ring is stored with free space on its left, so a vertex where the ring turns right is a convex
 corner of the blocked side: only those (convex obstacle vertices, reflex fence corners) can be turning
-points of a shortest path. Edges are grouped in short runs ("chunks") with bounding boxes; a segment is
-tested against the chunks whose box its line meets, then against their edges with exact-sign
-orientation tests. Near-degenerate contacts (a vertex within ``tol`` of the segment, collinear
-overlaps, an endpoint on an edge) are settled by shapely's exact predicates instead.
+points of a shortest path. Edges are grouped in short runs ("chunks") with bounding boxes; a fan of
+segments from one node is tested against the chunks whose box overlaps each segment's, ring by ring
+outwards from the node, then against their edges with orientation tests. Near-degenerate contacts (a
+vertex within ``tol`` of the segment, collinear overlaps, an endpoint on an edge) are settled by
+shapely's exact predicates instead. Nearby convex obstacles also cast angular shadows that rule out
+hidden candidates before any segment is tested. All arrays are read-only once built.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import shapely
@@ -106,7 +108,7 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_start = chunk_stop = np.zeros(0, dtype=np.intp)
         box = np.zeros((0, 4))
         scale = 1.0
-    return Scene(
+    scene = Scene(
         entities=entities,
         region=blocked.region,
         tree=shapely.STRtree(entities),
@@ -126,6 +128,11 @@ def build_scene(blocked: Blocked) -> Scene:
         entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
         convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
     )
+    for item in fields(scene):
+        value = getattr(scene, item.name)
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return scene
 
 
 def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count: int) -> np.ndarray:
