@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 
 import numpy as np
 
-from planner.geometry import cross
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
 
 FIRST_BATCH = 8
@@ -28,7 +28,7 @@ MAX_BATCH = 64
 
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
     """True where o1 and o2 are not strictly on opposite sides (beyond ``tol``)."""
-    return ~(((o1 > tol) & (o2 < -tol)) | ((o1 < -tol) & (o2 > tol)))
+    return (np.minimum(o1, o2) >= -tol) | (np.maximum(o1, o2) <= tol)
 
 
 class _Queue:
@@ -64,6 +64,10 @@ def shortest_path(
     if heuristic not in ("euclidean", None):
         raise ValueError(f"heuristic must be 'euclidean' or None, got {heuristic!r}")
     h = np.hypot(*(pos - goal).T) if heuristic else np.zeros(n + 2)
+    xs, ys = pos[:n, 0].copy(), pos[:n, 1].copy()
+    prev_dx, prev_dy = prev[:, 0] - xs, prev[:, 1] - ys
+    next_dx, next_dy = nxt[:, 0] - xs, nxt[:, 1] - ys
+    goal_x, goal_y = float(goal[0]), float(goal[1])
     tol = active.tol
     g = np.full(n + 2, np.inf)
     parent = np.full(n + 2, -1, dtype=np.intp)
@@ -77,28 +81,31 @@ def shortest_path(
         g[v] = dist
         parent[v] = via
         a = pos[v]
-        cand = ~settled[:n]
-        rel = pos[:n] - a
-        dist_to = np.hypot(rel[:, 0], rel[:, 1])
+        ax, ay = float(a[0]), float(a[1])
+        rx, ry = xs - ax, ys - ay
+        dist_to = np.hypot(rx, ry)
         band = tol * dist_to
         # tangent at the candidate: its ring neighbours not on opposite sides of the line
-        cand &= _not_opposite(cross(rel, prev - a), cross(rel, nxt - a), band)
+        cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
+        cand &= ~settled[:n]
         goal_ok = True
         if v < n:
             # tangent at v, and taut: the path bends only around v's own corner
-            pa, na = prev[v] - a, nxt[v] - a
-            cand &= _not_opposite(cross(rel, pa), cross(rel, na), band)
-            rg = goal - a
-            glen = float(np.hypot(*rg))
-            goal_ok = bool(_not_opposite(cross(rg, pa), cross(rg, na), tol * glen))
+            pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
+            nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
+            cand &= _not_opposite(rx * pay - ry * pax, rx * nay - ry * nax, band)
+            gx, gy = goal_x - ax, goal_y - ay
+            glen = math.hypot(gx, gy)
+            g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
+            goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
             if via >= 0:
-                d_in = a - pos[via]
-                din_len = float(np.hypot(*d_in))
-                side = float(cross(d_in, pa) + cross(d_in, na))
-                if abs(side) > tol * din_len * (np.hypot(*pa) + np.hypot(*na)):
-                    turn = cross(d_in, rel)
-                    cand &= turn * np.sign(side) >= -tol * din_len * dist_to
-                    goal_ok = goal_ok and float(cross(d_in, rg)) * np.sign(side) >= -tol * din_len * glen
+                dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
+                din_len = math.hypot(dx, dy)
+                side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
+                if abs(side) > tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
+                    sign = 1.0 if side > 0 else -1.0
+                    cand &= (dx * ry - dy * rx) * sign >= -tol * din_len * dist_to
+                    goal_ok = goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
         cand &= dist_to > 0.0
         ids = np.flatnonzero(cand)
         chunk_order, chunk_dist = active.chunks_by_distance(a)
