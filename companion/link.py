@@ -81,6 +81,11 @@ class VehicleState:
     command_acks: dict[int, int] = field(default_factory=dict)
 
     @property
+    def is_ground_vehicle(self) -> bool:
+        """A rover or boat: its missions start without a takeoff."""
+        return self.vehicle_type in (mavlink.MAV_TYPE_GROUND_ROVER, mavlink.MAV_TYPE_SURFACE_BOAT)
+
+    @property
     def on_ground(self) -> bool:
         """Landed (EXTENDED_SYS_STATE), or below 1 m above home when the vehicle sends no landed state."""
         if self.landed_state not in (None, mavlink.MAV_LANDED_STATE_UNDEFINED):

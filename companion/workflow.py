@@ -49,24 +49,25 @@ def check_outputs(paths: Sequence[str], suffixes: Sequence[str] = OUTPUT_SUFFIXE
             raise UsageError(f"cannot write {path!r}: the extension must be one of {', '.join(suffixes)}")
 
 
-def load_document(path: str) -> missions.PlanDocument:
-    """`missions.load_document`, any failure as `InputError` naming the file."""
+def _read(path: str, load: Callable[[str], object]) -> object:
+    """Run a missions loader; any failure becomes one `InputError` naming the file once."""
     try:
-        return missions.load_document(path)
+        return load(path)
     except OSError as exc:
         raise InputError(path, exc.strerror or str(exc)) from exc
     except (missions.MissionsError, ValueError) as exc:
-        raise InputError(path, str(exc)) from exc
+        text, prefix = str(exc), f"{path}: "
+        raise InputError(path, text.removeprefix(prefix)) from exc
+
+
+def load_document(path: str) -> missions.PlanDocument:
+    """`missions.load_document` (.plan, .waypoints, .geojson) with errors as `InputError`."""
+    return _read(path, missions.load_document)
 
 
 def load_scenario(path: str) -> missions.Scenario:
-    """`missions.load_scenario`, any failure as `InputError` naming the file."""
-    try:
-        return missions.load_scenario(path)
-    except OSError as exc:
-        raise InputError(path, exc.strerror or str(exc)) from exc
-    except (missions.MissionsError, ValueError) as exc:
-        raise InputError(path, str(exc)) from exc
+    """`missions.load_scenario` (YAML, GeoJSON, .plan) with errors as `InputError`."""
+    return _read(path, missions.load_scenario)
 
 
 def load_obstacles(paths: Sequence[str]) -> tuple:
@@ -216,7 +217,7 @@ async def route_live(
         margin_m=margin,
         method=options.method,
         cruise_altitude_m=options.altitude_m,
-        takeoff=vehicle.state.on_ground,
+        takeoff=vehicle.state.on_ground and not vehicle.state.is_ground_vehicle,
         final_action=options.final_action,
         fence_m=ctx.fence_m,
     )
@@ -308,6 +309,8 @@ async def upload_live(vehicle: VehicleSession, what: str, path: str, *, margin_m
     doc = load_document(path)
     if what == "fence":
         records: list[MissionItemRecord] = _records(lambda: missions.fence_to_items(doc.fence), path)
+        if not records:
+            raise InputError(path, "holds no fence (no inclusion or exclusion zones)")
         kind = MissionType.FENCE
     else:
         if doc.mission is None or not doc.mission.items:
