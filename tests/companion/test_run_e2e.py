@@ -40,7 +40,7 @@ def _wait(predicate, timeout_s: float) -> bool:
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-def test_run_repairs_after_a_fence_change(start_vehicle, autopilot):
+def test_run_repairs_after_a_fence_or_mission_change(start_vehicle, autopilot):
     vehicle = start_vehicle(autopilot)
     vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
     assert _repaired(vehicle, CONCAVE, autopilot) and not _repaired(vehicle, CHANGED, autopilot)
@@ -62,13 +62,22 @@ def test_run_repairs_after_a_fence_change(start_vehicle, autopilot):
                 assert time.monotonic() - changed_at < 8.0, log
                 await asyncio.sleep(0.1)
             reacted_s = time.monotonic() - changed_at
+            # a ground station puts the old mission back: it crosses the new circle again
+            vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
+            changed_at = time.monotonic()
+            await asyncio.sleep(0.2)
+            while not _repaired(vehicle, CHANGED, autopilot):
+                assert time.monotonic() - changed_at < 8.0, log
+                await asyncio.sleep(0.1)
+            await asyncio.sleep(1.5)  # a few more rounds: the repaired mission is not touched again
             stop.set()
             return await task, reacted_s
 
     counts, reacted_s = asyncio.run(service())
-    assert counts["uploads"] == 1, log
+    assert counts["uploads"] == 2, log
     assert reacted_s < 8.0
     assert any("fence changed" in line for line in log)
+    assert any("mission changed" in line for line in log)
     assert log[-1] == "stopped"
 
 
