@@ -47,8 +47,9 @@ class Profile:
 def full(out: Path = RESULTS) -> Profile:
     """`make bench`: the paper's sizes and beyond; sized to finish in well under 15 minutes on 2 cores.
 
-    A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); on the hard fields a peer runs only
-    where its 5 runs fit in one minute, which keeps the whole set inside its budget.
+    A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); a peer runs a paper field only where
+    its 5 runs fit in 200 s and a hard field where they fit in one minute, which keeps the whole set
+    inside its budget.
     """
     return Profile(
         name="full",
@@ -64,7 +65,7 @@ def full(out: Path = RESULTS) -> Profile:
             slalom_field(12, 150, side_m=1500.0),
             clutter_field(150, pairs=10),
         ),
-        peer_budget_s=LIMIT_S,
+        peer_budget_s=200.0,
         hard_budget_s=60.0,
     )
 
@@ -75,11 +76,11 @@ def quick(out: Path = RESULTS / "tmp" / "quick") -> Profile:
         name="quick",
         out=out,
         runs=5,
-        paper_sizes=(*PAPER_SIZES[:11], 500, 1000),
-        sweep_sizes=(100, 200),
-        completeness_fields=20,
-        oracle_fields=5,
-        peer_sizes=(15, 30, 60),
+        paper_sizes=(*PAPER_SIZES[:11], 1000),
+        sweep_sizes=(200,),
+        completeness_fields=10,
+        oracle_fields=3,
+        peer_sizes=(15, 30, 50),
         hard_fields=(slalom_field(4, 30), clutter_field(40, pairs=5)),
         peer_budget_s=15.0,
         hard_budget_s=15.0,
@@ -155,7 +156,7 @@ def write(profile: Profile, sections: list[Section], elapsed_s: float) -> None:
         (profile.out / name).write_text(f"# {summary.HEADINGS[name]}\n\n{summary.PROVENANCE}\n\n{text}\n")
     figures = summary.collect(sections, profile.name, profile.runs, elapsed_s)
     (profile.out / "summary.json").write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
-    (profile.out / "summary.md").write_text(summary.markdown(figures) + "\n")
+    (profile.out / "summary.md").write_text("# Benchmark summary\n\n" + summary.markdown(figures) + "\n")
     (profile.out / "chart.svg").write_text(
         chart_svg(summary.chart_series(figures), title="One-shot time vs N, paper fields (log-log)")
     )
