@@ -185,8 +185,8 @@ def repair_items(
     """Insert detour waypoints before every item whose incoming leg is not clear.
 
     The first leg starts at `start` (where the vehicle is); RTL legs end at `home`. ArduPilot's seq 0 (home)
-    is not a leg. Inserted waypoints take the target item's frame and altitude (the previous item's for a
-    landing), DO_JUMP targets are renumbered, and the repaired route is checked again as a whole.
+    is not a leg. Inserted waypoints take the target item's frame and altitude (the previous item's before
+    a landing or an RTL), DO_JUMP targets are renumbered, and the repaired route is checked again as a whole.
     """
     out: list[MissionItemRecord] = []
     new_seq: dict[int, int] = {}
@@ -202,7 +202,8 @@ def repair_items(
                     detour, _ms = search(space, a, b, method)
                 except NoPath as exc:
                     raise NoPath(f"mission item {item.seq}: {exc.reason}") from exc
-                template = previous_item if item.command == Command.NAV_LAND and previous_item else item
+                descends = item.command in (Command.NAV_LAND, Command.NAV_RETURN_TO_LAUNCH)
+                template = previous_item if descends and previous_item else item
                 for east, north in detour.waypoints[1:-1]:
                     out.append(_detour_item(template, *frame.to_global(east, north)))
                     route_m.append((east, north))
