@@ -16,7 +16,7 @@ from collections.abc import Callable
 from companion.errors import CompanionError, NoPath
 from companion.session import VehicleSession
 from companion.uploader import first_difference
-from companion.workflow import PlanOptions, read_context, repair_live
+from companion.workflow import PlanOptions, read_context, repair_and_upload
 from missions.records import MissionItemRecord, MissionType
 
 Log = Callable[[str], None]
@@ -58,11 +58,11 @@ async def run_service(
                     f"{len(mission)} mission items; checking every leg")  # fmt: skip
                 counts["rounds"] += 1
                 context = await read_context(vehicle, options)
-                result = await repair_live(vehicle, options=options, items=mission, context=context)
-                if result["uploaded"]:
+                repair, uploaded = await repair_and_upload(vehicle, context, mission, options)
+                if uploaded:
                     counts["repairs"] += 1
                     counts["uploads"] += 1
-                    mission = await vehicle.download(MissionType.MISSION)
+                    mission = list(repair.items)  # what we wrote and verified: any later change is seen
                 seen_fence, seen_mission = fence, mission
         except NoPath as exc:
             counts["errors"] += 1

@@ -15,6 +15,7 @@ from companion.errors import InputError, UsageError
 from companion.link import Position
 from companion.planning import (
     DEFAULT_MARGIN_M,
+    Repair,
     RoutePlan,
     configuration_space,
     item_target,
@@ -235,31 +236,13 @@ async def route_live(
     return summary
 
 
-async def repair_live(
-    vehicle: VehicleSession,
-    *,
-    options: PlanOptions,
-    dry_run: bool = False,
-    items: list[MissionItemRecord] | None = None,
-    context: LiveContext | None = None,
-) -> dict:
-    """`companion repair`: re-route the legs of the vehicle's mission that are not clear; upload; verify."""
-    check_outputs(options.outputs, DOCUMENT_SUFFIXES)
-    ctx = context or await read_context(vehicle, options)
+def repair_mission(
+    vehicle: VehicleSession, ctx: LiveContext, items: Sequence[MissionItemRecord], options: PlanOptions
+) -> Repair:
+    """Re-route the legs of `items` that are not clear of the vehicle's fence and zones (no upload)."""
     margin = DEFAULT_MARGIN_M if options.margin_m is None else options.margin_m
-    current = items if items is not None else await vehicle.download(MissionType.MISSION)
-    summary = {
-        "items": len(current),
-        "repaired_legs": [],
-        "inserted": 0,
-        "uploaded": False,
-        "verified": False,
-    }
-    if not current:
-        vehicle.log("the vehicle has no mission: nothing to repair")
-        return summary
-    repair = repair_items(
-        current,
+    return repair_items(
+        items,
         frame=ctx.frame,
         fence_m=ctx.fence_m,
         space=configuration_space(ctx.fence_m, margin, source="vehicle fence"),
@@ -269,23 +252,49 @@ async def repair_live(
         method=options.method,
         autopilot=vehicle.autopilot,
     )
-    summary.update(
-        repaired_legs=list(repair.repaired_before), inserted=repair.inserted, items=len(repair.items)
-    )
-    for path in options.outputs:
-        mission = missions.items_to_mission(list(repair.items), autopilot=vehicle.autopilot)
-        missions.save_document(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
+
+
+async def repair_and_upload(
+    vehicle: VehicleSession,
+    ctx: LiveContext,
+    current: Sequence[MissionItemRecord],
+    options: PlanOptions,
+    *,
+    dry_run: bool = False,
+) -> tuple[Repair | None, bool]:
+    """Repair `current` and, when a leg changed, upload and verify it; (repair, uploaded), logged."""
+    if not current:
+        vehicle.log("the vehicle has no mission: nothing to repair")
+        return None, False
+    margin = DEFAULT_MARGIN_M if options.margin_m is None else options.margin_m
+    repair = repair_mission(vehicle, ctx, current, options)
     if not repair.repaired_before:
         vehicle.log(f"all {len(current)} mission items clear the fence and zones by {margin:g} m")
-        summary["verified"] = True
-        return summary
+        return repair, False
     vehicle.log(
         f"re-routed the legs into items {list(repair.repaired_before)}: {repair.inserted} waypoints added"
     )
     if dry_run:
-        return summary
+        return repair, False
     await vehicle.upload(MissionType.MISSION, list(repair.items))
-    summary.update(uploaded=True, verified=True)
+    return repair, True
+
+
+async def repair_live(vehicle: VehicleSession, *, options: PlanOptions, dry_run: bool = False) -> dict:
+    """`companion repair`: re-route the legs of the vehicle's mission that are not clear; upload; verify."""
+    check_outputs(options.outputs, DOCUMENT_SUFFIXES)
+    ctx = await read_context(vehicle, options)
+    current = await vehicle.download(MissionType.MISSION)
+    repair, uploaded = await repair_and_upload(vehicle, ctx, current, options, dry_run=dry_run)
+    summary = {"items": len(current), "repaired_legs": [], "inserted": 0, "uploaded": uploaded,
+               "verified": uploaded or (repair is not None and not repair.repaired_before)}  # fmt: skip
+    if repair is not None:
+        summary.update(
+            repaired_legs=list(repair.repaired_before), inserted=repair.inserted, items=len(repair.items)
+        )
+        for path in options.outputs:
+            mission = missions.items_to_mission(list(repair.items), autopilot=vehicle.autopilot)
+            missions.save_document(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
     return summary
 
 
