@@ -18,11 +18,13 @@ from pathlib import Path
 from bench import paper, peers, summary
 from bench.fields import Field, clutter_field, random_field, slalom_field
 from bench.report import Section, chart_svg, machine, machine_table
-from bench.timing import LIMIT_S, Growth
+from bench.timing import Growth
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
 
+# our methods are repeated at a size only while their 5 runs fit in this (N = 5000 would not)
+OURS_BUDGET_S = 60.0
 PAPER_SIZES = (15, 30, 45, 60, 75, 90, 105, 120, 135, 150, 200, 500, 1000, 5000)
 
 
@@ -48,8 +50,8 @@ def full(out: Path = RESULTS) -> Profile:
     """`make bench`: the paper's sizes and beyond; sized to finish in well under 15 minutes on 2 cores.
 
     A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); a peer runs a paper field only where
-    its 5 runs fit in 200 s and a hard field where they fit in one minute, which keeps the whole set
-    inside its budget.
+    its 5 runs fit in 300 s and a hard field where they fit in 75 s, which keeps the whole set inside
+    its budget.
     """
     return Profile(
         name="full",
@@ -65,8 +67,8 @@ def full(out: Path = RESULTS) -> Profile:
             slalom_field(12, 150, side_m=1500.0),
             clutter_field(150, pairs=10),
         ),
-        peer_budget_s=200.0,
-        hard_budget_s=60.0,
+        peer_budget_s=300.0,
+        hard_budget_s=75.0,
     )
 
 
@@ -111,7 +113,7 @@ def run(profile: Profile) -> list[Section]:
     """Every section of the set, printing each as it finishes."""
     facts = machine()
     sections = [Section("Machine", machine_table(facts), facts)]
-    ours_growth = Growth(runs=profile.runs, total_s=LIMIT_S)
+    ours_growth = Growth(runs=profile.runs, total_s=OURS_BUDGET_S)
     steps = (
         lambda: paper.main_table(profile.paper_sizes, runs=profile.runs, growth=ours_growth),
         lambda: paper.sweep(

@@ -46,6 +46,13 @@ def _describe(outcome: Outcome, vg: float | None) -> tuple[str, str]:
     return f"{result.length:.3f}{mark}", f"{result.obstacles_used} / {result.iterations}"
 
 
+def _time(outcome: Outcome) -> str:
+    """The median in ms, marked when it rests on one run; the reason when the call was skipped."""
+    if not outcome.seconds:
+        return outcome.note or "–"
+    return ms(outcome.median_s) + (" (1 run)" if len(outcome.seconds) == 1 else "")
+
+
 def _improvement(vg: float | None, other: float | None) -> str:
     if vg is None or other is None or vg <= 0:
         return "–"
@@ -79,9 +86,9 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
             (
                 n,
                 field.vertices,
-                ms(got["VG"].median_s),
-                ms(got["ESOVG"].median_s),
-                ms(got["IESOVG"].median_s),
+                _time(got["VG"]),
+                _time(got["ESOVG"]),
+                _time(got["IESOVG"]),
                 _describe(got["VG"], None)[0],
                 es_length,
                 ie_length,
@@ -138,7 +145,7 @@ def sweep(
             rounds = result.iterations if isinstance(result, planner.Plan) else "–"
             final = f"{result.rho:g}" if isinstance(result, planner.Plan) and result.rho is not None else "–"
             used = result.obstacles_used if isinstance(result, planner.Plan) else "–"
-            rows.append((n, f"{v:g}", ms(o.median_s), rounds, final, used, "yes" if exact else "**NO**"))
+            rows.append((n, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
             data[f"{n}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
     label = "rho" if parameter == "rho" else "step"
     fixed = "step 8" if parameter == "rho" else "rho 14"

@@ -180,8 +180,10 @@ def race(field: Field, solvers: Sequence[Solver], *, runs: int, growth: Growth, 
             entry.lengths.setdefault(index, length)
             prepared[s.name] = query
             if r == 0:
-                growth.record(s.name, size, t_prepare + t_query)
                 entry.note = growth.stop_reason(t_prepare + t_query)
+    for name, entry in entries.items():
+        if entry.oneshot_s:
+            growth.record(name, size, median(entry.oneshot_s))
     _per_query(field, solvers, prepared, entries, runs)
     return FieldRace(field, entries, _mismatches(field, solvers, entries))
 

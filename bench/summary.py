@@ -245,9 +245,9 @@ seeded fields, in one process. `make bench` runs the whole set (under 15 minutes
 `bench/results/`; `make bench-quick` runs a smaller set in under 2 minutes (results in
 `bench/results/tmp/quick/`, not committed). Path lengths are compared to 1e-6 and every leg is checked
 with shapely. The peers know no margins, so everything races at margin 0. A peer is skipped at a size
-where one run is predicted to take over 2 minutes, or its 5 runs together over 200 s (60 s on each hard
+where one run is predicted to take over 2 minutes, or its 5 runs together over 300 s (75 s on each hard
 field), which keeps `make bench` within its 15 minutes; the tables say so where that happens. Our own
-methods follow the same rule with 2 minutes for their 5 runs.
+methods are run once only where their 5 runs would take over a minute (marked "1 run").
 """.strip()
 README_LINKS = """\
 Full tables: [the paper's tables](bench/results/paper.md) (Table 1: VG / ESOVG / IESOVG for N = 15 to

@@ -35,7 +35,7 @@ def median(values: list[float]) -> float | None:
 
 @dataclass(slots=True)
 class Growth:
-    """Per contender, the one-run times seen so far by size; predicts the next size to decide skips.
+    """Per contender, the median one-run time seen at each size; predicts the next size to decide skips.
 
     The prediction extends the last two sizes' log-log slope (at least linear, at most cubic). A
     contender is skipped at a size where one run is predicted to pass `limit_s`, or where its `runs`
@@ -127,9 +127,11 @@ def alternate(
             outcome.seconds.append(seconds)
             if r == 0:
                 outcome.result = result
-                growth.record(name, size, seconds)
                 outcome.note = growth.stop_reason(seconds)
         r += 1
+    for name, outcome in outcomes.items():
+        if outcome.seconds:
+            growth.record(name, size, median(outcome.seconds))
     return outcomes
 
 
