@@ -7,6 +7,8 @@ from the vehicle, and every leg is checked with shapely against the scene's own 
 from __future__ import annotations
 
 import json
+import threading
+import time
 from dataclasses import replace
 
 import pytest
@@ -16,7 +18,7 @@ import sim_harness
 from companion.cli import main
 from companion.uploader import from_mavsdk
 from missions.records import Command, MissionItemRecord, MissionResult
-from tests.companion.conftest import gcs_download
+from tests.companion.conftest import free_udp_port, gcs_download
 from tests.companion.scenes import BLOCKED_GOAL_M, CONCAVE, GOAL_M, HOME, flown_points, to_global
 
 pytestmark = pytest.mark.timeout(60)
@@ -226,3 +228,17 @@ def test_route_with_rtl_plans_the_way_home_too(start_vehicle, capsys, tmp_path):
     points = flown_points(items, "ardupilot")
     assert any(abs(p[0] - GOAL_M[0]) < 0.05 and abs(p[1] - GOAL_M[1]) < 0.05 for p in points)
     assert CONCAVE.leg_problems(points, MARGIN) == []  # including the RTL leg back home
+
+
+def test_route_started_before_the_vehicle_waits_then_uploads(start_vehicle, capsys):
+    port = free_udp_port()
+    result: dict = {}
+    argv = ["route", "--to", _to(GOAL_M), "--connect", f"udpin://127.0.0.1:{port}", "--timeout", "20"]
+    thread = threading.Thread(target=lambda: result.setdefault("code", main(argv)))
+    thread.start()
+    time.sleep(2.0)
+    assert thread.is_alive()  # still waiting: no vehicle yet
+    vehicle = start_vehicle(outs=(("127.0.0.1", port),))
+    thread.join(timeout=40)
+    assert result["code"] == 0, capsys.readouterr().err
+    assert CONCAVE.leg_problems(flown_points(vehicle.vehicle.mission, "px4"), MARGIN) == []
