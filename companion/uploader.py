@@ -275,7 +275,8 @@ async def upload_verified(
             retry = isinstance(exc, TransferLost) or getattr(exc, "result", None) in _RETRY
             if not retry or attempt == attempts:
                 if isinstance(exc, TransferLost):
-                    raise ConnectionTimeout(getattr(uploader, "url", "vehicle"), str(exc)) from exc
+                    hint = f"{exc}; the vehicle's {what} is unknown: download it before flying"
+                    raise ConnectionTimeout(getattr(uploader, "url", "vehicle"), hint) from exc
                 raise
             log(f"{what} upload interrupted ({exc}); waiting for the link to read back")
             await wait_link()

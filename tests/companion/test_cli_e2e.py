@@ -242,3 +242,13 @@ def test_route_started_before_the_vehicle_waits_then_uploads(start_vehicle, caps
     thread.join(timeout=40)
     assert result["code"] == 0, capsys.readouterr().err
     assert CONCAVE.leg_problems(flown_points(vehicle.vehicle.mission, "px4"), MARGIN) == []
+
+
+def test_link_lost_for_good_mid_upload_exits_4(start_vehicle, capsys):
+    vehicle = start_vehicle(faults=sim_harness.Faults(drop_link_after_items=2, silence_s=30.0))
+    link = ["--connect", f"udpout://127.0.0.1:{vehicle.address[1]}", "--timeout", "2"]
+    code, out, err = _run(["route", "--to", _to(GOAL_M), *link], capsys)
+    assert code == 4
+    assert out == "" and "Traceback" not in err
+    assert len([line for line in err.splitlines() if line.startswith("companion: error:")]) == 1
+    assert vehicle.vehicle.mission == ()  # the half transfer never replaced the (empty) mission
