@@ -1,8 +1,9 @@
 """`companion run`: the service beside the flight controller.
 
-It polls the vehicle's fence and mission every `poll_s` (the full lists, compared item by item: the dialect
-of pymavlink 2.4.50 lacks MISSION_CURRENT's plan ids, and counts alone miss a moved vertex), and when
-either changed it repairs the mission against the fence and uploads and verifies the repaired one. Every
+It reads the vehicle's fence and mission every `poll_s`, and at once when MISSION_CURRENT's item count
+changes (the full lists, compared item by item: the dialect of pymavlink 2.4.50 lacks MISSION_CURRENT's
+plan ids, and counts alone miss a moved vertex), and when either list changed it repairs the mission
+against the fence and uploads and verifies the repaired one. Every
 decision is logged with its reason. A round that fails on the link is retried; one that cannot be repaired
 waits for the next change. It stops cleanly when `stop` is set (SIGINT / SIGTERM in the CLI).
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import time
 from collections.abc import Callable
 
 from companion.errors import CompanionError, NoPath
@@ -20,6 +22,8 @@ from companion.workflow import PlanOptions, read_context, repair_and_upload
 from missions.records import MissionItemRecord, MissionType
 
 Log = Callable[[str], None]
+TICK_S = 0.2
+"""How often the item count from MISSION_CURRENT is looked at between full reads."""
 
 
 def _changed(old: list[MissionItemRecord] | None, new: list[MissionItemRecord], autopilot: str) -> bool:
@@ -44,7 +48,12 @@ async def run_service(
     seen_mission: list[MissionItemRecord] | None = None
     counts = {"rounds": 0, "repairs": 0, "uploads": 0, "errors": 0}
     log(f"watching the fence and mission every {poll_s:g} s (Ctrl-C to stop)")
+    next_round, last_total = 0.0, vehicle.state.mission_total
     while not stop.is_set():
+        if time.monotonic() < next_round and vehicle.state.mission_total == last_total:
+            await _sleep_until(stop, min(TICK_S, poll_s))
+            continue
+        next_round, last_total = time.monotonic() + poll_s, vehicle.state.mission_total
         try:
             fence = await vehicle.download(MissionType.FENCE)
             mission = await vehicle.download(MissionType.MISSION)
@@ -72,6 +81,6 @@ async def run_service(
             counts["errors"] += 1
             log(f"this round failed, will retry: {exc}")
             seen_fence = seen_mission = None
-        await _sleep_until(stop, poll_s)
+        last_total = vehicle.state.mission_total
     log("stopped")
     return counts

@@ -18,7 +18,7 @@ from companion.service import run_service
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
 from companion.workflow import PlanOptions
-from tests.companion.scenes import CONCAVE, Scene, clean_mission, flown_points
+from tests.companion.scenes import CONCAVE, FRAME, HOME, Scene, clean_mission, flown_points
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -106,3 +106,33 @@ def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     assert "fence changed" in err and "stopped" in err
     assert "Traceback" not in err
     assert '"uploads": 1' in out
+
+
+def test_run_reacts_to_a_new_item_count_before_the_next_poll(start_vehicle):
+    vehicle = start_vehicle()
+    log: list[str] = []
+    options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{vehicle.address[1]}"), timeout_s=8.0)
+    home = missions.Waypoint(*HOME, frame="amsl")
+    crossing = missions.path_to_mission(
+        [(0, 0), (200, 0)], FRAME, cruise_altitude_m=30, takeoff=True, home=home
+    )
+    crossing_items = missions.mission_to_items(crossing, autopilot="px4")  # through polygon 1
+
+    async def service():
+        stop = asyncio.Event()
+        async with VehicleSession(options, log=log.append) as session:
+            task = asyncio.create_task(
+                run_service(session, options=PlanOptions(), stop=stop, poll_s=60.0, log=log.append)
+            )
+            while not any("nothing to repair" in line for line in log):
+                await asyncio.sleep(0.1)
+            vehicle.call(vehicle.vehicle.set_mission, crossing_items)
+            changed_at = time.monotonic()
+            while not _repaired(vehicle, CONCAVE, "px4"):
+                assert time.monotonic() - changed_at < 8.0, log
+                await asyncio.sleep(0.1)
+            stop.set()
+            return await task
+
+    counts = asyncio.run(service())
+    assert counts["uploads"] == 1, log
