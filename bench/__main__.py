@@ -36,7 +36,7 @@ class Profile:
     out: Path
     runs: int
     paper_sizes: Sequence[int]
-    sweep_sizes: Sequence[int]
+    sweep_fields: Sequence[Field]
     completeness_fields: int
     oracle_fields: int
     peer_sizes: Sequence[int]
@@ -58,7 +58,7 @@ def full(out: Path = RESULTS) -> Profile:
         out=out,
         runs=5,
         paper_sizes=PAPER_SIZES,
-        sweep_sizes=(50, 100, 150, 200),
+        sweep_fields=(*map(random_field, (50, 100, 150, 200, 500)), slalom_field(8, 100)),
         completeness_fields=100,
         oracle_fields=20,
         peer_sizes=(15, 50, 100, 200, 500, 1000),
@@ -79,7 +79,7 @@ def quick(out: Path = RESULTS / "tmp" / "quick") -> Profile:
         out=out,
         runs=5,
         paper_sizes=(*PAPER_SIZES[:11], 1000),
-        sweep_sizes=(200,),
+        sweep_fields=(random_field(200), slalom_field(4, 30)),
         completeness_fields=10,
         oracle_fields=3,
         peer_sizes=(15, 30, 50),
@@ -96,7 +96,7 @@ def tiny(out: Path = RESULTS / "tmp" / "tiny") -> Profile:
         out=out,
         runs=1,
         paper_sizes=(5, 10),
-        sweep_sizes=(10,),
+        sweep_fields=(random_field(10), slalom_field(2, 4)),
         completeness_fields=2,
         oracle_fields=1,
         peer_sizes=(5, 10),
@@ -117,10 +117,10 @@ def run(profile: Profile) -> list[Section]:
     steps = (
         lambda: paper.main_table(profile.paper_sizes, runs=profile.runs, growth=ours_growth),
         lambda: paper.sweep(
-            profile.sweep_sizes, runs=profile.runs, growth=Growth(), parameter="rho", values=(10, 12, 14, 15)
+            profile.sweep_fields, runs=profile.runs, growth=Growth(), parameter="rho", values=(10, 12, 14, 15)
         ),
         lambda: paper.sweep(
-            profile.sweep_sizes, runs=profile.runs, growth=Growth(), parameter="rho_step", values=(6, 8, 10)
+            profile.sweep_fields, runs=profile.runs, growth=Growth(), parameter="rho_step", values=(6, 8, 10)
         ),
         lambda: paper.completeness(profile.completeness_fields, 50, oracle_fields=profile.oracle_fields),
         lambda: peers.random_race(
@@ -157,7 +157,7 @@ def write(profile: Profile, sections: list[Section], elapsed_s: float) -> None:
         text = "\n\n".join(f"## {t}\n\n{by_title[t].markdown}" for t in titles)
         (profile.out / name).write_text(f"# {summary.HEADINGS[name]}\n\n{summary.PROVENANCE}\n\n{text}\n")
     figures = summary.collect(sections, profile.name, profile.runs, elapsed_s)
-    (profile.out / "summary.json").write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
+    (profile.out / "summary.json").write_text(json.dumps(figures, indent=1) + "\n")
     (profile.out / "summary.md").write_text("# Benchmark summary\n\n" + summary.markdown(figures) + "\n")
     (profile.out / "chart.svg").write_text(
         chart_svg(summary.chart_series(figures), title="One-shot time vs N, paper fields (log-log)")

@@ -128,16 +128,19 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
 
 
 def sweep(
-    sizes: Sequence[int], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
+    fields: Sequence[Field], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
 ) -> Section:
-    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG."""
+    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG.
+
+    On the paper's fields one round nearly always suffices, so the step never shows; the profiles add
+    fields where the rhombus must widen (a denser paper field, a slalom).
+    """
     rows, data = [], {}
-    for n in sizes:
-        field = random_field(n)
+    for field in fields:
         vg = planner.plan(field.start, field.goal, field.obstacles, method="vg").length
         options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
         calls = {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values}
-        got = alternate(calls, runs=runs, growth=growth, size=n, expected=(planner.NoPathError,))
+        got = alternate(calls, runs=runs, growth=growth, size=field.n, expected=(planner.NoPathError,))
         for v in values:
             o = got[f"{parameter}={v:g}"]
             result = o.result
@@ -145,11 +148,11 @@ def sweep(
             rounds = result.iterations if isinstance(result, planner.Plan) else "–"
             final = f"{result.rho:g}" if isinstance(result, planner.Plan) and result.rho is not None else "–"
             used = result.obstacles_used if isinstance(result, planner.Plan) else "–"
-            rows.append((n, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
-            data[f"{n}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
+            rows.append((field.name, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
+            data[f"{field.name}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
     label = "rho" if parameter == "rho" else "step"
     fixed = "step 8" if parameter == "rho" else "rho 14"
-    headers = ("N", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
+    headers = ("field", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
     title = f"Table {2 if parameter == 'rho' else 3}: IESOVG {label} sweep ({fixed})"
     return Section(
         title,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import statistics
 from collections.abc import Sequence
 
 from bench.report import Section, ms, ratio, replace_readme_section, table
@@ -94,12 +95,17 @@ def targets(figures: dict) -> list[dict[str, str]]:
             "verdict": _verdict(speedup, speedup is not None and speedup >= 20),
         }
     )
-    growth = [(float(n), _get(paper, n, "IESOVG", "median_s")) for n in paper if int(n) >= 200]
+    # the same density: N = 200 in 1 km^2 and the larger squares from N = 1000 (N = 500 is denser)
+    growth = [
+        (float(n), _get(paper, n, "IESOVG", "median_s")) for n in paper if int(n) == 200 or int(n) >= 1000
+    ]
     k = slope(growth)
+    shown = ", ".join(n for n, _ in _ns(growth))
     rows.append(
         {
-            "target": "IESOVG time grows about linearly with N (log-log slope, N ≥ 200)",
-            "figure": "–" if k is None else f"slope {k:.2f} over N = {', '.join(n for n, _ in _ns(growth))}",
+            "target": f"IESOVG time grows about linearly with N (log-log slope ≤ {LINEAR_SLOPE}, "
+            "at one density)",
+            "figure": "–" if k is None else f"slope {k:.2f} over N = {shown}",
             "verdict": _verdict(k, k is not None and k <= LINEAR_SLOPE),
         }
     )
@@ -173,6 +179,32 @@ def _hard_rows(figures: dict) -> list[tuple[str, ...]]:
     return rows
 
 
+def _improvement_line(figures: dict) -> str:
+    """IESOVG's saving against our VG over the paper's range, beyond it and on the hard fields."""
+
+    def saving(entry: dict, key: str) -> float | None:
+        vg, ie = _get(entry, "VG", key), _get(entry, "IESOVG", key)
+        return 100.0 * (vg - ie) / vg if vg and ie else None
+
+    paper = {int(n): saving(e, "median_s") for n, e in figures["paper"].items()}
+    easy = sorted(v for n, v in paper.items() if n <= 200 and v is not None)
+    if not easy:
+        return ""
+    big = max(paper)
+    hard = [v for e in figures["hard_race"].values() if (v := saving(e, "oneshot_s")) is not None]
+    text = (
+        f"IESOVG against our own VG on the paper's range (N = 15–200): median saving "
+        f"{statistics.median(easy):.0f} % (from {easy[0]:.0f} % to {easy[-1]:.0f} %). The paper reports "
+        "90–97 % against a VG that builds every visibility edge; ours is A* over a lazily built graph that "
+        "tests visibility only for the bitangent candidates the search reaches, in key order, so on these "
+        "near-straight fields the rhombus has little left to save."
+    )
+    if paper[big] is not None:
+        text += f" At N = {big} IESOVG saves {paper[big]:.0f} %"
+        text += f"; on the hard fields {min(hard):.0f}–{max(hard):.0f} %." if hard else "."
+    return text
+
+
 def _completeness_line(figures: dict) -> str:
     c = figures["completeness"]
     if not c:
@@ -233,6 +265,7 @@ def markdown(figures: dict) -> str:
             ),
             _hard_rows(figures),
         ),
+        _improvement_line(figures),
         _completeness_line(figures),
     ]
     return "\n\n".join(p for p in parts if p)
