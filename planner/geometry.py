@@ -151,8 +151,7 @@ def _batch_polygons(arrays: list[np.ndarray]) -> list[Polygon | None]:
         polys = shapely.polygons(shapely.linearrings(coords, indices=owner))
     except (shapely.errors.GEOSException, ValueError):
         return [None] * len(arrays)
-    good = shapely.area(shapely.convex_hull(polys)) > 0
-    good &= shapely.is_valid(polys) & (shapely.area(polys) > 0)
+    good = shapely.is_valid(polys) & (shapely.area(polys) > 0)
     polys = shapely.remove_repeated_points(polys)
     return [p if ok else None for p, ok in zip(polys, good, strict=True)]
 
@@ -169,6 +168,17 @@ def deflate(fence: BaseGeometry, margin: float) -> BaseGeometry:
     if margin == 0.0:
         return fence
     return shapely.buffer(fence, -margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+
+
+def object_array(items: Iterable[Any]) -> np.ndarray:
+    """A 1-D numpy object array of geometries (what shapely's vectorised functions take)."""
+    items = list(items)
+    return np.fromiter(items, dtype=object, count=len(items))
+
+
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The z component of the cross product of 2-D vectors (last axis), vectorised."""
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
 def translate(geoms: Any, offset: np.ndarray) -> Any:

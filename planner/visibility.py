@@ -17,10 +17,13 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
+from planner.geometry import cross, object_array
 from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 4.0
+SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
+SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
 
@@ -46,6 +49,9 @@ class Scene:
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
     chunk_scale: float  # a typical chunk size: the first ring radius of the staged test
+    entity_start: np.ndarray  # first vertex id of each entity (fence region last)
+    entity_stop: np.ndarray
+    convex: np.ndarray  # (len(entities) + 1,) bool: a single convex ring (the fence region: False)
 
 
 def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -60,10 +66,10 @@ def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, n
 
 def build_scene(blocked: Blocked) -> Scene:
     """Arrays for ``blocked`` (built once per configuration space)."""
-    entities = _object_array(blocked.entities)
+    entities = object_array(blocked.entities)
     coords, ring, ring_geom = _ring_arrays(entities, free_inside=False)
     if blocked.region is not None and not blocked.region.is_empty:
-        rc, rr, _ = _ring_arrays(_object_array((blocked.region,)), free_inside=True)
+        rc, rr, _ = _ring_arrays(object_array((blocked.region,)), free_inside=True)
         offset = int(ring.max()) + 1 if len(ring) else 0
         coords = np.concatenate([coords, rc])
         ring = np.concatenate([ring, rr + offset])
@@ -78,7 +84,8 @@ def build_scene(blocked: Blocked) -> Scene:
     nxt = vertex[nxt_id]
     prev = vertex[prev_id]
     vertex_entity = ring_geom[ring] if m else np.zeros(0, dtype=np.intp)
-    nodes = np.flatnonzero(_cross(vertex - prev, nxt - vertex) < 0.0)
+    turn = cross(vertex - prev, nxt - vertex)
+    nodes = np.flatnonzero(turn < 0.0)
     # chunks: runs of up to CHUNK consecutive edges of one ring
     if m:
         key = ring * (int(sizes.max()) // CHUNK + 1) + local // CHUNK
@@ -115,17 +122,25 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_entity=vertex_entity[chunk_start],
         chunk_box=box,
         chunk_scale=scale,
+        entity_start=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left"),
+        entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
+        convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
     )
 
 
-def _object_array(items: tuple[BaseGeometry, ...]) -> np.ndarray:
-    arr = np.empty(len(items), dtype=object)
-    arr[:] = list(items)
-    return arr
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count: int) -> np.ndarray:
+    """True for each of ``count`` entities with a single ring that never turns left (no reflex corner)."""
+    if not len(turn):
+        return np.zeros(count, dtype=bool)
+    reflex = np.bincount(vertex_entity, weights=turn > 0.0, minlength=count)[:count]
+    first_ring = np.full(count, -1)
+    last_ring = np.full(count, -1)
+    starts = np.searchsorted(vertex_entity, np.arange(count), side="left")
+    stops = np.searchsorted(vertex_entity, np.arange(count), side="right")
+    nonempty = stops > starts
+    first_ring[nonempty] = ring[starts[nonempty]]
+    last_ring[nonempty] = ring[stops[nonempty] - 1]
+    return nonempty & (reflex == 0) & (first_ring == last_ring)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,6 +152,8 @@ class Active:
     chunk_start: np.ndarray
     chunk_stop: np.ndarray
     chunk_box: np.ndarray
+    chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
+    chunk_entity: np.ndarray
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
 
@@ -148,6 +165,37 @@ class Active:
         dist = np.hypot(dx, dy)
         order = np.argsort(dist)
         return order, dist[order]
+
+    def shadowed(
+        self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
+    ) -> np.ndarray:
+        """True for each end that a nearby convex obstacle hides from ``a`` (so the segment is blocked).
+
+        For a convex obstacle seen from outside, every ray strictly inside its angular extent crosses
+        its interior, which lies within the distance of its farthest vertex; an end beyond that, in
+        that angular range, is hidden. ``own`` is the entity ``a`` lies on (-1 for none).
+        """
+        scene = self.scene
+        near = np.unique(self.chunk_entity[chunk_order[:SHADOW_CHUNKS]])
+        near = near[scene.convex[near] & (near != own)]
+        hidden = np.zeros(len(ends), dtype=bool)
+        if not len(near) or not len(ends):
+            return hidden
+        start, stop = scene.entity_start[near], scene.entity_stop[near]
+        count = stop - start
+        verts = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
+        rel = scene.vertex[verts] - a
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        first = np.cumsum(count) - count
+        ref = ang[first]
+        turn = (ang - np.repeat(ref, count) + np.pi) % (2 * np.pi) - np.pi
+        lo = np.minimum.reduceat(turn, first) + SHADOW_EPS
+        hi = np.maximum.reduceat(turn, first) - SHADOW_EPS
+        far = np.maximum.reduceat(np.hypot(rel[:, 0], rel[:, 1]), first) + self.tol
+        theta = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
+        turn = (theta[:, None] - ref[None, :] + np.pi) % (2 * np.pi) - np.pi
+        hidden = ((turn > lo) & (turn < hi) & (dist[:, None] > far)).any(axis=1)
+        return hidden
 
     def fan_status(
         self,
@@ -190,15 +238,11 @@ class Active:
         count_segments = len(ends)
         status = np.full(count_segments, VISIBLE, dtype=np.int8)
         tol = self.tol
-        box = self.chunk_box[chunks]
         ax, ay = float(a[0]), float(a[1])
         ex, ey = ends[:, 0], ends[:, 1]
-        hit = (
-            (box[None, :, 0] <= np.maximum(ex, ax)[:, None] + tol)
-            & (box[None, :, 2] >= np.minimum(ex, ax)[:, None] - tol)
-            & (box[None, :, 1] <= np.maximum(ey, ay)[:, None] + tol)
-            & (box[None, :, 3] >= np.minimum(ey, ay)[:, None] - tol)
-        )
+        # boxes as (minx, miny, -maxx, -maxy) against (maxx, maxy, -minx, -miny) of each segment
+        reach = np.concatenate([np.maximum(ends, a), -np.minimum(ends, a)], axis=1) + tol
+        hit = (self.chunk_key[chunks][None, :, :] <= reach[:, None, :]).all(axis=2)
         seg, col = np.nonzero(hit)
         if not len(seg):
             return status
@@ -262,6 +306,8 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_start=scene.chunk_start[chunks],
         chunk_stop=scene.chunk_stop[chunks],
         chunk_box=scene.chunk_box[chunks],
+        chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
+        chunk_entity=scene.chunk_entity[chunks],
         nodes=nodes,
         tol=tol,
     )
