@@ -35,6 +35,10 @@ class FieldIndex:
         pairs = self.tree.query(legs, predicate="intersects")
         return [(int(i), int(j)) for i, j in np.asarray(pairs).T]
 
+    def feasible(self, waypoints: Sequence[Point], start: Point, goal: Point) -> bool:
+        """The path runs from start to goal and no leg enters an obstacle."""
+        return endpoints_match(waypoints, start, goal) and not self.blocked_legs(waypoints)
+
 
 def same_length(a: float, b: float, rtol: float = LENGTH_RTOL) -> bool:
     return math.isclose(a, b, rel_tol=rtol, abs_tol=rtol)

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import planner
-from bench.check import FieldIndex, endpoints_match, same_length
+from bench.check import FieldIndex, same_length
 from bench.fields import Field, random_field
 from bench.peers import NoPath, extremitypathfinder_solver
 from bench.report import Section, ms, table
@@ -62,9 +62,7 @@ def _improvement(vg: float | None, other: float | None) -> str:
 def _feasible(field: Field, result: object) -> bool:
     if not isinstance(result, planner.Plan):
         return True
-    return endpoints_match(result.waypoints, field.start, field.goal) and not FieldIndex(field).blocked_legs(
-        result.waypoints
-    )
+    return FieldIndex(field).feasible(result.waypoints, field.start, field.goal)
 
 
 def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
@@ -181,9 +179,7 @@ def completeness(count: int, n: int, *, oracle_fields: int) -> Section:
         vg = answers.get("vg")
         for method, result in answers.items():
             tally[method]["found"] += 1
-            ok = endpoints_match(result.waypoints, field.start, field.goal) and not index.blocked_legs(
-                result.waypoints
-            )
+            ok = index.feasible(result.waypoints, field.start, field.goal)
             tally[method]["feasible"] += ok
             exact = vg is not None and same_length(result.length, vg.length, EXACT_RTOL)
             tally[method]["exact"] += exact

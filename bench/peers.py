@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 
-from bench.check import same_length
+from bench.check import FieldIndex, same_length
 from bench.fields import Field, Point, Ring, random_field
 from bench.report import Section, ms, ratio, table
 from bench.timing import Growth, median, timed
@@ -312,6 +312,7 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
         )
         plan = planner.plan(field.start, field.goal, field.obstacles, method="iesovg")
         straight = math.dist(field.start, field.goal)
+        feasible = FieldIndex(field).feasible(plan.waypoints, field.start, field.goal)
         shape.append(
             (
                 field.name,
@@ -323,9 +324,11 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
                 plan.iterations,
                 "–" if plan.rho is None else f"{plan.rho:g}",
                 f"{plan.obstacles_used} / {plan.obstacles_total}",
+                "yes" if feasible else "**NO**",
             )
         )
         data[field.name] = _figures(e) | {
+            "feasible": feasible,
             "mismatches": result.mismatches,
             "detour": plan.length / straight,
             "rounds": plan.iterations,
@@ -345,6 +348,7 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
                 "IESOVG rounds",
                 "final rho °",
                 "IESOVG obstacles used",
+                "feasible (shapely)",
             ),
             shape,
         )

@@ -30,6 +30,10 @@ def test_leg_through_an_obstacle_is_blocked_but_grazing_is_not():
     assert index.blocked_legs([(-5.0, 5.0), (15.0, 5.0)]) == [(0, 0)]
     assert index.blocked_legs([(-5.0, 5.0), (0.0, 10.0), (10.0, 10.0), (15.0, 5.0)]) == []
     assert index.blocked_legs([(-5.0, 0.0), (15.0, 0.0)]) == []
+    start, goal = SQUARE.queries[0]
+    assert index.feasible([start, (0.0, 10.0), (10.0, 10.0), goal], start, goal)
+    assert not index.feasible([start, goal], start, goal)
+    assert not index.feasible([start, (0.0, 10.0), (10.0, 10.0)], start, goal)
 
 
 def test_extremitypathfinder_adapter_goes_round_the_square():
