@@ -18,11 +18,13 @@ from pathlib import Path
 from bench import paper, peers, summary
 from bench.fields import Field, clutter_field, random_field, slalom_field
 from bench.report import Section, chart_svg, machine, machine_table
-from bench.timing import LIMIT_S, Growth
+from bench.timing import Growth
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
 
+# our methods are repeated at a size only while their 5 runs fit in this (N = 5000 would not)
+OURS_BUDGET_S = 60.0
 PAPER_SIZES = (15, 30, 45, 60, 75, 90, 105, 120, 135, 150, 200, 500, 1000, 5000)
 
 
@@ -34,7 +36,7 @@ class Profile:
     out: Path
     runs: int
     paper_sizes: Sequence[int]
-    sweep_sizes: Sequence[int]
+    sweep_fields: Sequence[Field]
     completeness_fields: int
     oracle_fields: int
     peer_sizes: Sequence[int]
@@ -48,15 +50,15 @@ def full(out: Path = RESULTS) -> Profile:
     """`make bench`: the paper's sizes and beyond; sized to finish in well under 15 minutes on 2 cores.
 
     A peer's 5 runs at N = 200 take about 1.5 minutes (pyvisgraph); a peer runs a paper field only where
-    its 5 runs fit in 200 s and a hard field where they fit in one minute, which keeps the whole set
-    inside its budget.
+    its 5 runs fit in 300 s and a hard field where they fit in 75 s, which keeps the whole set inside
+    its budget.
     """
     return Profile(
         name="full",
         out=out,
         runs=5,
         paper_sizes=PAPER_SIZES,
-        sweep_sizes=(50, 100, 150, 200),
+        sweep_fields=(*map(random_field, (50, 100, 150, 200, 500)), slalom_field(8, 100)),
         completeness_fields=100,
         oracle_fields=20,
         peer_sizes=(15, 50, 100, 200, 500, 1000),
@@ -65,8 +67,8 @@ def full(out: Path = RESULTS) -> Profile:
             slalom_field(12, 150, side_m=1500.0),
             clutter_field(150, pairs=10),
         ),
-        peer_budget_s=200.0,
-        hard_budget_s=60.0,
+        peer_budget_s=300.0,
+        hard_budget_s=75.0,
     )
 
 
@@ -77,7 +79,7 @@ def quick(out: Path = RESULTS / "tmp" / "quick") -> Profile:
         out=out,
         runs=5,
         paper_sizes=(*PAPER_SIZES[:11], 1000),
-        sweep_sizes=(200,),
+        sweep_fields=(random_field(200), slalom_field(4, 30)),
         completeness_fields=10,
         oracle_fields=3,
         peer_sizes=(15, 30, 50),
@@ -94,7 +96,7 @@ def tiny(out: Path = RESULTS / "tmp" / "tiny") -> Profile:
         out=out,
         runs=1,
         paper_sizes=(5, 10),
-        sweep_sizes=(10,),
+        sweep_fields=(random_field(10), slalom_field(2, 4)),
         completeness_fields=2,
         oracle_fields=1,
         peer_sizes=(5, 10),
@@ -111,14 +113,14 @@ def run(profile: Profile) -> list[Section]:
     """Every section of the set, printing each as it finishes."""
     facts = machine()
     sections = [Section("Machine", machine_table(facts), facts)]
-    ours_growth = Growth(runs=profile.runs, total_s=LIMIT_S)
+    ours_growth = Growth(runs=profile.runs, total_s=OURS_BUDGET_S)
     steps = (
         lambda: paper.main_table(profile.paper_sizes, runs=profile.runs, growth=ours_growth),
         lambda: paper.sweep(
-            profile.sweep_sizes, runs=profile.runs, growth=Growth(), parameter="rho", values=(10, 12, 14, 15)
+            profile.sweep_fields, runs=profile.runs, growth=Growth(), parameter="rho", values=(10, 12, 14, 15)
         ),
         lambda: paper.sweep(
-            profile.sweep_sizes, runs=profile.runs, growth=Growth(), parameter="rho_step", values=(6, 8, 10)
+            profile.sweep_fields, runs=profile.runs, growth=Growth(), parameter="rho_step", values=(6, 8, 10)
         ),
         lambda: paper.completeness(profile.completeness_fields, 50, oracle_fields=profile.oracle_fields),
         lambda: peers.random_race(
@@ -155,7 +157,7 @@ def write(profile: Profile, sections: list[Section], elapsed_s: float) -> None:
         text = "\n\n".join(f"## {t}\n\n{by_title[t].markdown}" for t in titles)
         (profile.out / name).write_text(f"# {summary.HEADINGS[name]}\n\n{summary.PROVENANCE}\n\n{text}\n")
     figures = summary.collect(sections, profile.name, profile.runs, elapsed_s)
-    (profile.out / "summary.json").write_text(json.dumps(figures, indent=1, sort_keys=True) + "\n")
+    (profile.out / "summary.json").write_text(json.dumps(figures, indent=1) + "\n")
     (profile.out / "summary.md").write_text("# Benchmark summary\n\n" + summary.markdown(figures) + "\n")
     (profile.out / "chart.svg").write_text(
         chart_svg(summary.chart_series(figures), title="One-shot time vs N, paper fields (log-log)")

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 
-from bench.check import same_length
+from bench.check import FieldIndex, same_length
 from bench.fields import Field, Point, Ring, random_field
 from bench.report import Section, ms, ratio, table
 from bench.timing import Growth, median, timed
@@ -180,8 +180,10 @@ def race(field: Field, solvers: Sequence[Solver], *, runs: int, growth: Growth, 
             entry.lengths.setdefault(index, length)
             prepared[s.name] = query
             if r == 0:
-                growth.record(s.name, size, t_prepare + t_query)
                 entry.note = growth.stop_reason(t_prepare + t_query)
+    for name, entry in entries.items():
+        if entry.oneshot_s:
+            growth.record(name, size, median(entry.oneshot_s))
     _per_query(field, solvers, prepared, entries, runs)
     return FieldRace(field, entries, _mismatches(field, solvers, entries))
 
@@ -310,6 +312,7 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
         )
         plan = planner.plan(field.start, field.goal, field.obstacles, method="iesovg")
         straight = math.dist(field.start, field.goal)
+        feasible = FieldIndex(field).feasible(plan.waypoints, field.start, field.goal)
         shape.append(
             (
                 field.name,
@@ -321,9 +324,11 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
                 plan.iterations,
                 "–" if plan.rho is None else f"{plan.rho:g}",
                 f"{plan.obstacles_used} / {plan.obstacles_total}",
+                "yes" if feasible else "**NO**",
             )
         )
         data[field.name] = _figures(e) | {
+            "feasible": feasible,
             "mismatches": result.mismatches,
             "detour": plan.length / straight,
             "rounds": plan.iterations,
@@ -343,6 +348,7 @@ def hard_race(fields: Sequence[Field], *, runs: int, growth: Growth) -> Section:
                 "IESOVG rounds",
                 "final rho °",
                 "IESOVG obstacles used",
+                "feasible (shapely)",
             ),
             shape,
         )

@@ -14,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
+
+from planner.geometry import object_array
 
 SEAL_FRACTION = 1e-3
 TUCK = 1e-6  # radians
@@ -95,18 +97,19 @@ def _seals(geom: BaseGeometry, *, free_inside: bool) -> list[Polygon]:
         p = coords[at[0]]
         to_prev, to_next = prev[at] - p, nxt[at] - p
         reach = SEAL_FRACTION * float(min(np.min(np.hypot(*to_prev.T)), np.min(np.hypot(*to_next.T))))
-        # Blocked space lies on the right of each ring: its wedge at p sweeps counter-clockwise from the
-        # direction of the previous vertex to the direction of the next one. Free wedges are the gaps.
-        first = np.arctan2(to_prev[:, 1], to_prev[:, 0]) % two_pi
-        last = first + (np.arctan2(to_next[:, 1], to_next[:, 0]) - first) % two_pi
-        order = np.argsort(first)
-        for j, k in zip(order, np.roll(order, -1), strict=True):
-            gap = (first[k] - last[j]) % two_pi
-            if 0.0 < gap < np.pi:
-                # the sides lean a hair into the neighbouring blocked wedges so the seal overlaps them
-                # (an exact fit would leave rounding slivers)
-                ta = last[j] - min(TUCK, (last[j] - first[j]) / 4.0)
-                tb = first[k] + min(TUCK, (last[k] - first[k]) / 4.0)
+        # The edges at p split the plane into sectors, each blocked or free (a probe tells); a free
+        # sector narrower than 180 degrees gets a seal whose sides lean a hair into the neighbouring
+        # sectors (an exact fit would leave rounding slivers).
+        ends = np.concatenate([to_prev, to_next])
+        angles = np.unique(np.arctan2(ends[:, 1], ends[:, 0]))
+        sweeps = (np.roll(angles, -1) - angles) % two_pi
+        for i, (start, sweep) in enumerate(zip(angles, sweeps, strict=True)):
+            mid = start + sweep / 2.0
+            probe = Point(p[0] + reach * np.cos(mid), p[1] + reach * np.sin(mid))
+            free = geom.contains(probe) if free_inside else not geom.covers(probe)
+            if free and 0.0 < sweep < np.pi:
+                ta = start - min(TUCK, sweeps[i - 1] / 4.0)
+                tb = start + sweep + min(TUCK, sweeps[(i + 1) % len(sweeps)] / 4.0)
                 a = p + reach * np.array([np.cos(ta), np.sin(ta)])
                 b = p + reach * np.array([np.cos(tb), np.sin(tb)])
                 seals.append(Polygon([tuple(p), tuple(a), tuple(b)]))
@@ -125,7 +128,7 @@ def _is_simple(geoms: np.ndarray) -> np.ndarray:
 
 def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tuple[int, ...]]]:
     """Disjoint blocked regions without pinches, each with the inputs it holds."""
-    pieces = np.asarray(inflated, dtype=object)
+    pieces = object_array(inflated)
     owners: list[tuple[int, ...]] = [(i,) for i in range(len(pieces))]
     for _ in range(MAX_ROUNDS):
         entities, members, seals, seal_owners = [], [], [], []
@@ -147,7 +150,7 @@ def _merge_obstacles(inflated: np.ndarray) -> tuple[list[BaseGeometry], list[tup
             members.append(owner)
         if not seals:
             return entities, members
-        pieces = np.asarray(entities + seals, dtype=object)
+        pieces = object_array(entities + seals)
         owners = members + seal_owners
     raise AssertionError("pinch sealing did not settle")  # pragma: no cover
 
@@ -160,7 +163,7 @@ def merge(inflated: np.ndarray, fence: BaseGeometry | None) -> Blocked:
     region = fence
     region_members: set[int] = set()
     for _ in range(MAX_ROUNDS):
-        arr = np.asarray(entities, dtype=object)
+        arr = object_array(entities)
         inside = np.flatnonzero(shapely.intersects(region, arr)) if len(arr) else np.zeros(0, np.intp)
         edge = shapely.boundary(region)
         meets_edge = shapely.intersects(edge, arr[inside]) if len(inside) else np.zeros(0, bool)
