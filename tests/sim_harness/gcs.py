@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from contextlib import asynccontextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, System
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
@@ -17,6 +17,14 @@ class Session:
     vehicle: SimVehicle
     system: System
     mission_raw: MissionRawAsync
+    plugins: list = field(default_factory=list)
+
+    def plugin(self, cls):
+        """A mavsdk plugin (ActionAsync, TelemetryAsync, ...) destroyed before mavsdk itself: a plugin left
+        to the garbage collector after its Mavsdk is gone may touch freed native memory."""
+        instance = cls(self.system)
+        self.plugins.append(instance)
+        return instance
 
 
 def to_mavsdk(records) -> list[MissionItem]:
@@ -40,4 +48,5 @@ async def mavsdk_session(config: VehicleConfig | None = None, **overrides):
             try:
                 yield session
             finally:
-                session.mission_raw.destroy()
+                for plugin in (*session.plugins, session.mission_raw):
+                    plugin.destroy()

@@ -68,7 +68,7 @@ def fence_with_exclusion_on_the_square(*, include_home: bool = True):
 
 async def airborne(session, mode: str) -> ActionAsync:
     """Arm, take off with mavsdk's default altitude and wait until the climb is over (in `mode`)."""
-    action = ActionAsync(session.system)
+    action = session.plugin(ActionAsync)
     await action.arm()
     await action.takeoff()
     await session.vehicle.wait_until(lambda v: v.mode == mode and v.position[2] > HOME_ALT + 1, timeout_s=10)
@@ -86,7 +86,7 @@ def test_arm_and_start_flies_every_waypoint_in_order_and_lands(autopilot):
             listener = Listener(vehicle.address)
             try:
                 await session.mission_raw.upload_mission(to_mavsdk(items))
-                await ActionAsync(session.system).arm()
+                await session.plugin(ActionAsync).arm()
                 assert vehicle.armed
                 await session.mission_raw.start_mission()
                 assert vehicle.mode == "MISSION"
@@ -104,7 +104,7 @@ def test_arm_and_start_flies_every_waypoint_in_order_and_lands(autopilot):
             assert max(m.relative_alt for m in listener.of_type("GLOBAL_POSITION_INT")) > 5000
             assert vehicle.breaches.count == 0
             if ardupilot:
-                await ActionAsync(session.system).arm()  # would abort the process in AUTO (mavsdk 4.1)
+                await session.plugin(ActionAsync).arm()  # would abort the process in AUTO (mavsdk 4.1)
                 assert vehicle.armed
 
     run(scenario())
@@ -120,11 +120,11 @@ def test_arming_is_refused_outside_the_fence(include_home):
                                  mission_type=MissionType.FENCE, param1=20.0)  # fmt: skip
             await session.mission_raw.upload_geofence(to_mavsdk(fence))
             with pytest.raises(ActionError) as refused:
-                await ActionAsync(session.system).arm()
+                await session.plugin(ActionAsync).arm()
             assert refused.value.result == ActionResult.COMMAND_DENIED
             assert not session.vehicle.armed
             await session.mission_raw.upload_geofence(to_mavsdk(fence_with_exclusion_on_the_square()))
-            await ActionAsync(session.system).arm()
+            await session.plugin(ActionAsync).arm()
             assert session.vehicle.armed
 
     run(scenario())
@@ -138,7 +138,7 @@ def test_crossing_an_exclusion_zone_counts_a_breach_and_reports_fence_status():
             try:
                 await session.mission_raw.upload_geofence(to_mavsdk(fence_with_exclusion_on_the_square()))
                 await session.mission_raw.upload_mission(to_mavsdk(square_mission()))
-                await ActionAsync(session.system).arm()
+                await session.plugin(ActionAsync).arm()
                 await session.mission_raw.start_mission()
                 await vehicle.wait_until(lambda v: not v.armed, timeout_s=20)
                 await asyncio.sleep(1.2)

@@ -98,7 +98,7 @@ def test_upload_replaces_the_previous_plan():
 def test_telemetry_position_and_home_arrive():
     async def scenario():
         async with mavsdk_session() as session:
-            telemetry = TelemetryAsync(session.system)
+            telemetry = session.plugin(TelemetryAsync)
             position = await first(telemetry.subscribe_position())
             assert position.latitude_deg == pytest.approx(HOME_LAT, abs=1e-7)
             assert position.longitude_deg == pytest.approx(HOME_LON, abs=1e-7)

@@ -62,7 +62,7 @@ def test_pymavlink_lists_reads_and_sets_parameters(autopilot):
 def test_mavsdk_param_plugin_reads_and_sets():
     async def scenario():
         async with mavsdk_session() as session:
-            param = ParamAsync(session.system)
+            param = session.plugin(ParamAsync)
             assert await param.get_param_float("MPC_XY_CRUISE") == 10.0
             assert await param.get_param_int("MAV_SYS_ID") == 1
             await param.set_param_float("RTL_RETURN_ALT", 42.0)
