@@ -8,6 +8,7 @@ to an internal loopback port that the pymavlink side (`companion.link`) listens 
 from __future__ import annotations
 
 import asyncio
+import functools
 import logging
 import math
 import struct
@@ -58,6 +59,13 @@ def _route_mavsdk_log(level: LogLevel, message: str, file: str | None, line: int
     """mavsdk's own log lines go to Python logging (never to stdout, which --json owns)."""
     _log.log(_LEVELS.get(level, logging.ERROR), "%s", message)
     return True
+
+
+@functools.cache
+def _route_mavsdk_logs_once() -> None:
+    """Subscribe once per process: a second `log_subscribe` frees the first ctypes trampoline, which
+    mavsdk's threads may be calling at that moment (a use-after-free: segfault)."""
+    log_subscribe(_route_mavsdk_log)
 
 
 def _stderr(line: str) -> None:
@@ -164,7 +172,7 @@ class MavsdkUploader:
 
     async def open(self) -> None:
         """Create the mavsdk instance and its connections (does not wait for the vehicle)."""
-        log_subscribe(_route_mavsdk_log)
+        _route_mavsdk_logs_once()
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.COMPANION_COMPUTER))
         forwarding = ForwardingOption.ON if self._forward_port is not None else ForwardingOption.OFF
         try:
