@@ -39,46 +39,73 @@ def _wait(predicate, timeout_s: float) -> bool:
     return predicate()
 
 
+async def _until(predicate, log: list[str], timeout_s: float = 8.0) -> float:
+    """Wait (asynchronously) until predicate(); the seconds it took; fail with the service log."""
+    began = time.monotonic()
+    while not predicate():
+        assert time.monotonic() - began < timeout_s, log
+        await asyncio.sleep(0.1)
+    return time.monotonic() - began
+
+
+async def _serve(port: int, log: list[str], poll_s: float, script) -> tuple[dict, object]:
+    """Run the service on the vehicle at `port` while `await script()` acts; (its counts, script's result)."""
+    stop = asyncio.Event()
+    options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{port}"), timeout_s=8.0)
+    async with VehicleSession(options, log=log.append) as session:
+        task = asyncio.create_task(
+            run_service(session, options=PlanOptions(), stop=stop, poll_s=poll_s, log=log.append)
+        )
+        try:
+            result = await script()
+        finally:
+            stop.set()
+        return await task, result
+
+
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_run_repairs_after_a_fence_or_mission_change(start_vehicle, autopilot):
     vehicle = start_vehicle(autopilot)
     vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
     assert _repaired(vehicle, CONCAVE, autopilot) and not _repaired(vehicle, CHANGED, autopilot)
     log: list[str] = []
-    options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{vehicle.address[1]}"), timeout_s=8.0)
 
-    async def service():
-        stop = asyncio.Event()
-        async with VehicleSession(options, log=log.append) as session:
-            task = asyncio.create_task(
-                run_service(session, options=PlanOptions(), stop=stop, poll_s=0.5, log=log.append)
-            )
-            while not any("checking every leg" in line for line in log):
-                await asyncio.sleep(0.1)
-            await asyncio.sleep(0.5)
-            changed_at = time.monotonic()
-            vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(CHANGED.fence))
-            while not _repaired(vehicle, CHANGED, autopilot):
-                assert time.monotonic() - changed_at < 8.0, log
-                await asyncio.sleep(0.1)
-            reacted_s = time.monotonic() - changed_at
-            # a ground station puts the old mission back: it crosses the new circle again
-            vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
-            changed_at = time.monotonic()
-            await asyncio.sleep(0.2)
-            while not _repaired(vehicle, CHANGED, autopilot):
-                assert time.monotonic() - changed_at < 8.0, log
-                await asyncio.sleep(0.1)
-            await asyncio.sleep(1.5)  # a few more rounds: the repaired mission is not touched again
-            stop.set()
-            return await task, reacted_s
+    async def script():
+        await _until(lambda: any("checking every leg" in line for line in log), log)
+        await asyncio.sleep(0.5)
+        vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(CHANGED.fence))
+        reacted_s = await _until(lambda: _repaired(vehicle, CHANGED, autopilot), log)
+        # a ground station puts the old mission back: it crosses the new circle again
+        vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
+        await asyncio.sleep(0.2)
+        await _until(lambda: _repaired(vehicle, CHANGED, autopilot), log)
+        await asyncio.sleep(1.5)  # a few more rounds: the repaired mission is not touched again
+        return reacted_s
 
-    counts, reacted_s = asyncio.run(service())
+    counts, reacted_s = asyncio.run(_serve(vehicle.address[1], log, 0.5, script))
     assert counts["uploads"] == 2, log
     assert reacted_s < 8.0
     assert any("fence changed" in line for line in log)
     assert any("mission changed" in line for line in log)
     assert log[-1] == "stopped"
+
+
+def test_run_reacts_to_a_new_item_count_before_the_next_poll(start_vehicle):
+    vehicle = start_vehicle()
+    log: list[str] = []
+    home = missions.Waypoint(*HOME, frame="amsl")
+    crossing = missions.path_to_mission(
+        [(0, 0), (200, 0)], FRAME, cruise_altitude_m=30, takeoff=True, home=home
+    )
+    crossing_items = missions.mission_to_items(crossing, autopilot="px4")  # through polygon 1
+
+    async def script():
+        await _until(lambda: any("nothing to repair" in line for line in log), log)
+        vehicle.call(vehicle.vehicle.set_mission, crossing_items)
+        return await _until(lambda: _repaired(vehicle, CONCAVE, "px4"), log)  # long before the 60 s poll
+
+    counts, _seconds = asyncio.run(_serve(vehicle.address[1], log, 60.0, script))
+    assert counts["uploads"] == 1, log
 
 
 def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
@@ -106,33 +133,3 @@ def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     assert "fence changed" in err and "stopped" in err
     assert "Traceback" not in err
     assert '"uploads": 1' in out
-
-
-def test_run_reacts_to_a_new_item_count_before_the_next_poll(start_vehicle):
-    vehicle = start_vehicle()
-    log: list[str] = []
-    options = LinkOptions(connect=parse_url(f"udpout://127.0.0.1:{vehicle.address[1]}"), timeout_s=8.0)
-    home = missions.Waypoint(*HOME, frame="amsl")
-    crossing = missions.path_to_mission(
-        [(0, 0), (200, 0)], FRAME, cruise_altitude_m=30, takeoff=True, home=home
-    )
-    crossing_items = missions.mission_to_items(crossing, autopilot="px4")  # through polygon 1
-
-    async def service():
-        stop = asyncio.Event()
-        async with VehicleSession(options, log=log.append) as session:
-            task = asyncio.create_task(
-                run_service(session, options=PlanOptions(), stop=stop, poll_s=60.0, log=log.append)
-            )
-            while not any("nothing to repair" in line for line in log):
-                await asyncio.sleep(0.1)
-            vehicle.call(vehicle.vehicle.set_mission, crossing_items)
-            changed_at = time.monotonic()
-            while not _repaired(vehicle, CONCAVE, "px4"):
-                assert time.monotonic() - changed_at < 8.0, log
-                await asyncio.sleep(0.1)
-            stop.set()
-            return await task
-
-    counts = asyncio.run(service())
-    assert counts["uploads"] == 1, log
