@@ -102,6 +102,8 @@ class ConfigurationSpace:
         inside = self._inflated_tree.query(point, predicate="within")
         if len(inside):
             raise NoPathError(f"{where} is inside obstacle {int(np.min(inside))}{after}")
+        if self._fence is not None and not self._fence.covers(point):
+            raise NoPathError(f"{where} is outside the fence")
         if self._fence_free is not None and not self._fence_free.covers(point):
             raise NoPathError(f"{where} is outside the fence{after}")
         sealed = self._scene.tree.query(point, predicate="within")
@@ -214,7 +216,9 @@ def plan(
     the equilateral space of opening angle ``rho`` degrees; raises NoPathError if its path would meet
     an obstacle it left out) or ``"iesovg"`` (widening ``rho`` by ``rho_step`` until certified, with a
     full-map fallback). ``margin`` is the clearance in metres from obstacles and the fence edge.
-    Raises InvalidGeometryError for bad input and NoPathError when no path exists.
+    Raises InvalidGeometryError (a ValueError) for bad input, InvalidOptionError (a ValueError) for
+    a bad method or angle, and NoPathError when no path exists; messages number obstacles from 0 in
+    the order given.
     """
     space = ConfigurationSpace(obstacles, fence=fence, margin=margin)
     return space.plan(start, goal, method=method, rho=rho, rho_step=rho_step)

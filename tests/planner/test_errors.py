@@ -94,6 +94,7 @@ def test_bad_arguments(kwargs, error, message):
             box(-10, -10, 600, 600),
             r"^start \(-5.0, -5.0\) is outside the fence \(after 6.0 m margin\)",
         ),
+        ((-50, -5), (20, 20), 6.0, box(-10, -10, 600, 600), r"^start \(-50.0, -5.0\) is outside the fence$"),
     ],
 )
 def test_unreachable_endpoints_say_why(start, goal, margin, fence, reason):
