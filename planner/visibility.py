@@ -23,7 +23,7 @@ from planner.geometry import cross, object_array
 from planner.merge import Blocked
 
 CHUNK = 8
-RING_GROWTH = 4.0
+RING_GROWTH = 8.0
 SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
