@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import planner
-from bench.check import FieldIndex, endpoints_match, same_length
+from bench.check import FieldIndex, same_length
 from bench.fields import Field, random_field
 from bench.peers import NoPath, extremitypathfinder_solver
 from bench.report import Section, ms, table
@@ -46,6 +46,13 @@ def _describe(outcome: Outcome, vg: float | None) -> tuple[str, str]:
     return f"{result.length:.3f}{mark}", f"{result.obstacles_used} / {result.iterations}"
 
 
+def _time(outcome: Outcome) -> str:
+    """The median in ms, marked when it rests on one run; the reason when the call was skipped."""
+    if not outcome.seconds:
+        return outcome.note or "–"
+    return ms(outcome.median_s) + (" (1 run)" if len(outcome.seconds) == 1 else "")
+
+
 def _improvement(vg: float | None, other: float | None) -> str:
     if vg is None or other is None or vg <= 0:
         return "–"
@@ -55,9 +62,7 @@ def _improvement(vg: float | None, other: float | None) -> str:
 def _feasible(field: Field, result: object) -> bool:
     if not isinstance(result, planner.Plan):
         return True
-    return endpoints_match(result.waypoints, field.start, field.goal) and not FieldIndex(field).blocked_legs(
-        result.waypoints
-    )
+    return FieldIndex(field).feasible(result.waypoints, field.start, field.goal)
 
 
 def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
@@ -79,9 +84,9 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
             (
                 n,
                 field.vertices,
-                ms(got["VG"].median_s),
-                ms(got["ESOVG"].median_s),
-                ms(got["IESOVG"].median_s),
+                _time(got["VG"]),
+                _time(got["ESOVG"]),
+                _time(got["IESOVG"]),
                 _describe(got["VG"], None)[0],
                 es_length,
                 ie_length,
@@ -121,16 +126,19 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
 
 
 def sweep(
-    sizes: Sequence[int], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
+    fields: Sequence[Field], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
 ) -> Section:
-    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG."""
+    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG.
+
+    On the paper's fields one round nearly always suffices, so the step never shows; the profiles add
+    fields where the rhombus must widen (a denser paper field, a slalom).
+    """
     rows, data = [], {}
-    for n in sizes:
-        field = random_field(n)
+    for field in fields:
         vg = planner.plan(field.start, field.goal, field.obstacles, method="vg").length
         options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
         calls = {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values}
-        got = alternate(calls, runs=runs, growth=growth, size=n, expected=(planner.NoPathError,))
+        got = alternate(calls, runs=runs, growth=growth, size=field.n, expected=(planner.NoPathError,))
         for v in values:
             o = got[f"{parameter}={v:g}"]
             result = o.result
@@ -138,11 +146,11 @@ def sweep(
             rounds = result.iterations if isinstance(result, planner.Plan) else "–"
             final = f"{result.rho:g}" if isinstance(result, planner.Plan) and result.rho is not None else "–"
             used = result.obstacles_used if isinstance(result, planner.Plan) else "–"
-            rows.append((n, f"{v:g}", ms(o.median_s), rounds, final, used, "yes" if exact else "**NO**"))
-            data[f"{n}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
+            rows.append((field.name, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
+            data[f"{field.name}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
     label = "rho" if parameter == "rho" else "step"
     fixed = "step 8" if parameter == "rho" else "rho 14"
-    headers = ("N", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
+    headers = ("field", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
     title = f"Table {2 if parameter == 'rho' else 3}: IESOVG {label} sweep ({fixed})"
     return Section(
         title,
@@ -171,9 +179,7 @@ def completeness(count: int, n: int, *, oracle_fields: int) -> Section:
         vg = answers.get("vg")
         for method, result in answers.items():
             tally[method]["found"] += 1
-            ok = endpoints_match(result.waypoints, field.start, field.goal) and not index.blocked_legs(
-                result.waypoints
-            )
+            ok = index.feasible(result.waypoints, field.start, field.goal)
             tally[method]["feasible"] += ok
             exact = vg is not None and same_length(result.length, vg.length, EXACT_RTOL)
             tally[method]["exact"] += exact
