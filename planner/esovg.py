@@ -66,13 +66,17 @@ def legs_meeting(path: Sequence[np.ndarray], entities: np.ndarray, tree: shapely
 
 @dataclass(frozen=True, slots=True)
 class Rounds:
-    """The outcome of the ESOVG rounds: the path (None if none exists) and what the last round used."""
+    """The outcome of the ESOVG rounds: the path (None if none exists) and what the last round used.
+
+    ``missed`` lists the left-out blocked regions an uncertified path meets.
+    """
 
     path: Path | None
     mask: np.ndarray
     rho: float
     iterations: int
     certified: bool
+    missed: tuple[int, ...] = ()
 
 
 def iterate(
@@ -110,7 +114,7 @@ def iterate(
         if not len(hits):
             return Rounds(path, mask, rho, k, True)
         if rounds is not None and k >= rounds:
-            return Rounds(path, mask, rho, k, False)
+            return Rounds(path, mask, rho, k, False, tuple(int(h) for h in hits))
         searched = mask.copy()
         mask[hits] = True
         rho = min(rho + rho_step, FULL_MAP_RHO)

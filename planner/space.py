@@ -170,9 +170,11 @@ class ConfigurationSpace:
                 f"to goal ({goal_xy[0]:.1f}, {goal_xy[1]:.1f}){after}"
             )
         if not certified:
+            missed = sorted({m for k in rounds.missed for m in self._members[k]})
+            names = ", ".join(map(str, missed))
             raise NoPathError(
-                f"esovg with rho={rho:g} degrees found a path that meets an obstacle it left out; "
-                "use method='iesovg' for the certified shortest path"
+                f"esovg with rho={rho:g} degrees found a path that meets obstacle{'s' * (len(missed) > 1)} "
+                f"{names}, which it left out; use method='iesovg' for the certified shortest path"
             )
         check_path(
             path,

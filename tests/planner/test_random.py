@@ -68,7 +68,7 @@ def test_slalom_widens_and_stays_exact():
     fallback = planner.plan(start, goal, walls, method="iesovg", rho_step=170.0)
     assert fallback.rho == 180.0 and fallback.iterations == 2 and fallback.obstacles_used == len(walls)
     assert fallback.length == pytest.approx(vg.length, rel=REL)
-    with pytest.raises(planner.NoPathError, match="left out"):
+    with pytest.raises(planner.NoPathError, match=r"meets obstacles? [0-9, ]+, which it left out"):
         planner.plan(start, goal, walls, method="esovg")
 
 
