@@ -19,7 +19,7 @@ from bench.check import FieldIndex, same_length
 from bench.fields import Field, random_field
 from bench.peers import NoPath, extremitypathfinder_solver
 from bench.report import Section, ms, table
-from bench.timing import Growth, Outcome, alternate
+from bench.timing import Group, Growth, Outcome, alternate
 
 EXACT_RTOL = 1e-9
 
@@ -68,14 +68,20 @@ def _feasible(field: Field, result: object) -> bool:
 def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
     """Table 1: VG, ESOVG (rho = 14) and IESOVG on the paper's random fields."""
     rows, data = [], {}
-    for n in sizes:
-        field = random_field(n)
-        calls = {
-            "VG": _plan(field, "vg"),
-            "ESOVG": _plan(field, "esovg", rho=14.0),
-            "IESOVG": _plan(field, "iesovg", rho=14.0, rho_step=8.0),
-        }
-        got = alternate(calls, runs=runs, growth=growth, size=n, expected=(planner.NoPathError,))
+    fields = [random_field(n) for n in sizes]
+    groups = [
+        Group(
+            field.n,
+            {
+                "VG": _plan(field, "vg"),
+                "ESOVG": _plan(field, "esovg", rho=14.0),
+                "IESOVG": _plan(field, "iesovg", rho=14.0, rho_step=8.0),
+            },
+        )
+        for field in fields
+    ]
+    results = alternate(groups, runs=runs, growth=growth, expected=(planner.NoPathError,))
+    for n, field, got in zip(sizes, fields, results, strict=True):
         vg = _length(got["VG"])
         es_length, es_used = _describe(got["ESOVG"], vg)
         ie_length, ie_used = _describe(got["IESOVG"], vg)
@@ -118,7 +124,8 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
     )
     text = (
         f"Median of at least {runs} one-shot runs (`planner.plan`, all preparation included), methods "
-        "alternating; calls of a few milliseconds get more runs. "
+        "alternating, each round visiting every N (so a burst of load from other work lands on one run of "
+        "each size); calls of a few milliseconds get more runs. "
         "Improvement = time saved against VG. Obstacles = obstacles in the final search.\n\n"
         + table(headers, rows)
     )
@@ -134,11 +141,14 @@ def sweep(
     fields where the rhombus must widen (a denser paper field, a slalom).
     """
     rows, data = [], {}
-    for field in fields:
+    options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
+    groups = [
+        Group(field.n, {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values})
+        for field in fields
+    ]
+    results = alternate(groups, runs=runs, growth=growth, expected=(planner.NoPathError,))
+    for field, got in zip(fields, results, strict=True):
         vg = planner.plan(field.start, field.goal, field.obstacles, method="vg").length
-        options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
-        calls = {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values}
-        got = alternate(calls, runs=runs, growth=growth, size=field.n, expected=(planner.NoPathError,))
         for v in values:
             o = got[f"{parameter}={v:g}"]
             result = o.result
@@ -154,7 +164,8 @@ def sweep(
     title = f"Table {2 if parameter == 'rho' else 3}: IESOVG {label} sweep ({fixed})"
     return Section(
         title,
-        f"Median of at least {runs} one-shot runs, values alternating.\n\n" + table(headers, rows),
+        f"Median of at least {runs} one-shot runs, values alternating; each round visits every field.\n\n"
+        + table(headers, rows),
         data,
     )
 

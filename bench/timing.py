@@ -6,7 +6,7 @@ import gc
 import math
 import statistics
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import TypeVar
 
@@ -100,39 +100,53 @@ class Outcome:
         return median(self.seconds)
 
 
+@dataclass(frozen=True, slots=True)
+class Group:
+    """The calls to compare at one size (a field), named; `size` feeds the skip predictions."""
+
+    size: float
+    calls: dict[str, Callable[[], object]]
+
+
 def alternate(
-    calls: dict[str, Callable[[], object]],
+    groups: Sequence[Group],
     *,
     runs: int,
     growth: Growth,
-    size: float,
     expected: tuple[type[BaseException], ...] = (),
-) -> dict[str, Outcome]:
-    """Run every call at least `runs` times, rotating the order each round; an `expected` exception is kept
-    as the call's answer (e.g. "no path") and timed like a result.
+) -> list[dict[str, Outcome]]:
+    """Run every call of every group at least `runs` times; an `expected` exception is kept as the call's
+    answer (e.g. "no path") and timed like a result.
 
-    Calls that all finish in milliseconds get extra rounds (up to EXTRA_ROUNDS x runs, while every call's
-    total stays under SHORT_TOTAL_S), so their medians are not at the mercy of one noisy run.
+    Each round visits every group once and rotates the order of its calls, so a burst of load from other
+    work on the machine lands on one round of every size rather than on all runs of one size. Groups
+    whose calls all finish in milliseconds get extra rounds (up to EXTRA_ROUNDS x runs, while every
+    call's total stays under SHORT_TOTAL_S). A call is skipped or not repeated as `growth` says.
     """
-    names = list(calls)
-    outcomes = {name: Outcome(note=growth.skip_reason(name, size)) for name in names}
+    table = [{name: Outcome() for name in group.calls} for group in groups]
     r = 0
-    while r < runs or (r < EXTRA_ROUNDS * runs and _all_short(outcomes.values())):
-        k = r % len(names)
-        for name in names[k:] + names[:k]:
-            outcome = outcomes[name]
-            if outcome.note is not None:
-                continue
-            seconds, result = timed(lambda call=calls[name]: _answer(call, expected))
-            outcome.seconds.append(seconds)
-            if r == 0:
-                outcome.result = result
-                outcome.note = growth.stop_reason(seconds)
+    while r < EXTRA_ROUNDS * runs:
+        active = [k for k, outcomes in enumerate(table) if r < runs or _all_short(outcomes.values())]
+        if not active:
+            break
+        for k in active:
+            group, outcomes = groups[k], table[k]
+            names = list(group.calls)
+            turn = r % len(names)
+            for name in names[turn:] + names[:turn]:
+                outcome = outcomes[name]
+                if r == 0:
+                    outcome.note = growth.skip_reason(name, group.size)
+                if outcome.note is not None:
+                    continue
+                seconds, result = timed(lambda call=group.calls[name]: _answer(call, expected))
+                outcome.seconds.append(seconds)
+                if r == 0:
+                    outcome.result = result
+                    outcome.note = growth.stop_reason(seconds)
+                    growth.record(name, group.size, seconds)
         r += 1
-    for name, outcome in outcomes.items():
-        if outcome.seconds:
-            growth.record(name, size, median(outcome.seconds))
-    return outcomes
+    return table
 
 
 def _all_short(outcomes: Iterable[Outcome]) -> bool:

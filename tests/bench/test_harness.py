@@ -15,7 +15,7 @@ from bench.fields import Field, random_field
 from bench.peers import extremitypathfinder_solver, path_length
 from bench.report import chart_svg, replace_readme_section, table
 from bench.summary import slope
-from bench.timing import Growth, alternate
+from bench.timing import Group, Growth, alternate
 
 SQUARE = Field(
     "one square",
@@ -57,15 +57,20 @@ def test_growth_skips_a_size_predicted_past_the_limit():
     assert growth.stop_reason(11.0).endswith("not repeated")
 
 
-def test_alternate_keeps_expected_errors_as_answers():
+def test_alternate_keeps_expected_errors_as_answers_and_skips_slow_sizes():
     def refuse():
         raise KeyError("no")
 
-    got = alternate(
-        {"ok": lambda: 1, "refuses": refuse}, runs=3, growth=Growth(), size=1, expected=(KeyError,)
-    )
-    assert got["ok"].result == 1 and len(got["ok"].seconds) >= 3
-    assert isinstance(got["refuses"].result, KeyError)
+    groups = [Group(3, {"ok": lambda: 1, "refuses": refuse}), Group(4, {"ok": lambda: 2})]
+    small, other = alternate(groups, runs=3, growth=Growth(), expected=(KeyError,))
+    assert small["ok"].result == 1 and len(small["ok"].seconds) >= 3
+    assert isinstance(small["refuses"].result, KeyError)
+    assert other["ok"].result == 2
+    growth = Growth(limit_s=10.0)
+    growth.record("ok", 1, 1.0)
+    growth.record("ok", 2, 4.0)
+    [large] = alternate([Group(100, {"ok": lambda: 3})], runs=3, growth=growth)
+    assert large["ok"].seconds == [] and large["ok"].note.startswith("skipped")
 
 
 def test_rendering():
