@@ -2,15 +2,17 @@
 
 Every ring is stored with free space on its left, so a vertex where the ring turns right is a convex
 corner of the blocked side: only those (convex obstacle vertices, reflex fence corners) can be turning
-points of a shortest path. Edges are grouped in short runs ("chunks") with bounding boxes; a segment is
-tested against the chunks whose box its line meets, then against their edges with exact-sign
-orientation tests. Near-degenerate contacts (a vertex within ``tol`` of the segment, collinear
-overlaps, an endpoint on an edge) are settled by shapely's exact predicates instead.
+points of a shortest path. Edges are grouped in short runs ("chunks") with bounding boxes; a fan of
+segments from one node is tested against the chunks whose box overlaps each segment's, ring by ring
+outwards from the node, then against their edges with orientation tests. Near-degenerate contacts (a
+vertex within ``tol`` of the segment, collinear overlaps, an endpoint on an edge) are settled by
+shapely's exact predicates instead. Nearby convex obstacles also cast angular shadows that rule out
+hidden candidates before any segment is tested. All arrays are read-only once built.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import shapely
@@ -106,7 +108,7 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_start = chunk_stop = np.zeros(0, dtype=np.intp)
         box = np.zeros((0, 4))
         scale = 1.0
-    return Scene(
+    scene = Scene(
         entities=entities,
         region=blocked.region,
         tree=shapely.STRtree(entities),
@@ -126,6 +128,11 @@ def build_scene(blocked: Blocked) -> Scene:
         entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
         convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
     )
+    for item in fields(scene):
+        value = getattr(scene, item.name)
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return scene
 
 
 def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count: int) -> np.ndarray:
@@ -187,14 +194,25 @@ class Active:
         rel = scene.vertex[verts] - a
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         first = np.cumsum(count) - count
-        ref = ang[first]
-        turn = (ang - np.repeat(ref, count) + np.pi) % (2 * np.pi) - np.pi
-        lo = np.minimum.reduceat(turn, first) + SHADOW_EPS
-        hi = np.maximum.reduceat(turn, first) - SHADOW_EPS
-        far = np.maximum.reduceat(np.hypot(rel[:, 0], rel[:, 1]), first) + self.tol
-        theta = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
-        turn = (theta[:, None] - ref[None, :] + np.pi) % (2 * np.pi) - np.pi
-        hidden = ((turn > lo) & (turn < hi) & (dist[:, None] > far)).any(axis=1)
+        group = np.repeat(np.arange(len(near)), count)
+        turn = (ang - ang[first][group] + np.pi) % (2 * np.pi) - np.pi
+        # the extreme rays of each obstacle's angular extent, as vectors to its extreme vertices
+        order = np.argsort(group * 8.0 + turn)
+        left = rel[order[first]]
+        right = rel[order[first + count - 1]]
+        reach = np.hypot(rel[:, 0], rel[:, 1])
+        far = np.maximum.reduceat(reach, first) + self.tol
+        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
+        far[np.minimum.reduceat(reach, first) <= self.tol] = np.inf
+        rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
+        slack = SHADOW_EPS * dist[:, None]
+        past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
+        before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
+        hidden = (
+            (past_left > slack * np.hypot(left[:, 0], left[:, 1]))
+            & (before_right > slack * np.hypot(right[:, 0], right[:, 1]))
+            & (dist[:, None] > far)
+        ).any(axis=1)
         return hidden
 
     def fan_status(

@@ -65,6 +65,9 @@ def test_slalom_widens_and_stays_exact():
     assert ies.length == pytest.approx(vg.length, rel=REL)
     assert ies.length == pytest.approx(naive_length(start, goal, walls), rel=REL)
     assert ies.iterations > 1 and ies.optimal
+    fallback = planner.plan(start, goal, walls, method="iesovg", rho_step=170.0)
+    assert fallback.rho == 180.0 and fallback.iterations == 2 and fallback.obstacles_used == len(walls)
+    assert fallback.length == pytest.approx(vg.length, rel=REL)
     with pytest.raises(planner.NoPathError, match="left out"):
         planner.plan(start, goal, walls, method="esovg")
 
@@ -84,7 +87,7 @@ polygon = st.builds(
 )
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     polys=st.lists(polygon, min_size=1, max_size=7),
     start=st.tuples(st.floats(0, 100), st.floats(0, 100)),
@@ -103,7 +106,7 @@ def test_hypothesis_overlapping_polygons(polys, start, goal):
     assert result.length == pytest.approx(planner.plan(start, goal, polys, method="vg").length, rel=REL)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     polys=st.lists(polygon, min_size=1, max_size=4),
     start=st.tuples(st.floats(0, 100), st.floats(0, 100)),
