@@ -15,11 +15,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import planner
-from bench.check import FieldIndex, endpoints_match, same_length
+from bench.check import FieldIndex, same_length
 from bench.fields import Field, random_field
 from bench.peers import NoPath, extremitypathfinder_solver
 from bench.report import Section, ms, table
-from bench.timing import Growth, Outcome, alternate
+from bench.timing import Group, Growth, Outcome, alternate
 
 EXACT_RTOL = 1e-9
 
@@ -62,22 +62,26 @@ def _improvement(vg: float | None, other: float | None) -> str:
 def _feasible(field: Field, result: object) -> bool:
     if not isinstance(result, planner.Plan):
         return True
-    return endpoints_match(result.waypoints, field.start, field.goal) and not FieldIndex(field).blocked_legs(
-        result.waypoints
-    )
+    return FieldIndex(field).feasible(result.waypoints, field.start, field.goal)
 
 
 def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
     """Table 1: VG, ESOVG (rho = 14) and IESOVG on the paper's random fields."""
     rows, data = [], {}
-    for n in sizes:
-        field = random_field(n)
-        calls = {
-            "VG": _plan(field, "vg"),
-            "ESOVG": _plan(field, "esovg", rho=14.0),
-            "IESOVG": _plan(field, "iesovg", rho=14.0, rho_step=8.0),
-        }
-        got = alternate(calls, runs=runs, growth=growth, size=n, expected=(planner.NoPathError,))
+    fields = [random_field(n) for n in sizes]
+    groups = [
+        Group(
+            field.n,
+            {
+                "VG": _plan(field, "vg"),
+                "ESOVG": _plan(field, "esovg", rho=14.0),
+                "IESOVG": _plan(field, "iesovg", rho=14.0, rho_step=8.0),
+            },
+        )
+        for field in fields
+    ]
+    results = alternate(groups, runs=runs, growth=growth, expected=(planner.NoPathError,))
+    for n, field, got in zip(sizes, fields, results, strict=True):
         vg = _length(got["VG"])
         es_length, es_used = _describe(got["ESOVG"], vg)
         ie_length, ie_used = _describe(got["IESOVG"], vg)
@@ -120,7 +124,8 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
     )
     text = (
         f"Median of at least {runs} one-shot runs (`planner.plan`, all preparation included), methods "
-        "alternating; calls of a few milliseconds get more runs. "
+        "alternating, each round visiting every N (so a burst of load from other work lands on one run of "
+        "each size); calls of a few milliseconds get more runs. "
         "Improvement = time saved against VG. Obstacles = obstacles in the final search.\n\n"
         + table(headers, rows)
     )
@@ -128,16 +133,22 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
 
 
 def sweep(
-    sizes: Sequence[int], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
+    fields: Sequence[Field], *, runs: int, growth: Growth, parameter: str, values: Sequence[float]
 ) -> Section:
-    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG."""
+    """Table 2 (parameter "rho", step 8) or Table 3 (parameter "rho_step", rho 14) for IESOVG.
+
+    On the paper's fields one round nearly always suffices, so the step never shows; the profiles add
+    fields where the rhombus must widen (a denser paper field, a slalom).
+    """
     rows, data = [], {}
-    for n in sizes:
-        field = random_field(n)
+    options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
+    groups = [
+        Group(field.n, {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values})
+        for field in fields
+    ]
+    results = alternate(groups, runs=runs, growth=growth, expected=(planner.NoPathError,))
+    for field, got in zip(fields, results, strict=True):
         vg = planner.plan(field.start, field.goal, field.obstacles, method="vg").length
-        options = {v: {"rho": 14.0, "rho_step": 8.0} | {parameter: float(v)} for v in values}
-        calls = {f"{parameter}={v:g}": _plan(field, "iesovg", **options[v]) for v in values}
-        got = alternate(calls, runs=runs, growth=growth, size=n, expected=(planner.NoPathError,))
         for v in values:
             o = got[f"{parameter}={v:g}"]
             result = o.result
@@ -145,15 +156,16 @@ def sweep(
             rounds = result.iterations if isinstance(result, planner.Plan) else "–"
             final = f"{result.rho:g}" if isinstance(result, planner.Plan) and result.rho is not None else "–"
             used = result.obstacles_used if isinstance(result, planner.Plan) else "–"
-            rows.append((n, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
-            data[f"{n}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
+            rows.append((field.name, f"{v:g}", _time(o), rounds, final, used, "yes" if exact else "**NO**"))
+            data[f"{field.name}/{v:g}"] = {"median_s": o.median_s, "rounds": rounds, "exact": exact}
     label = "rho" if parameter == "rho" else "step"
     fixed = "step 8" if parameter == "rho" else "rho 14"
-    headers = ("N", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
+    headers = ("field", f"{label} °", "IESOVG ms", "rounds", "final rho °", "obstacles used", "length == VG")
     title = f"Table {2 if parameter == 'rho' else 3}: IESOVG {label} sweep ({fixed})"
     return Section(
         title,
-        f"Median of at least {runs} one-shot runs, values alternating.\n\n" + table(headers, rows),
+        f"Median of at least {runs} one-shot runs, values alternating; each round visits every field.\n\n"
+        + table(headers, rows),
         data,
     )
 
@@ -178,9 +190,7 @@ def completeness(count: int, n: int, *, oracle_fields: int) -> Section:
         vg = answers.get("vg")
         for method, result in answers.items():
             tally[method]["found"] += 1
-            ok = endpoints_match(result.waypoints, field.start, field.goal) and not index.blocked_legs(
-                result.waypoints
-            )
+            ok = index.feasible(result.waypoints, field.start, field.goal)
             tally[method]["feasible"] += ok
             exact = vg is not None and same_length(result.length, vg.length, EXACT_RTOL)
             tally[method]["exact"] += exact

@@ -24,8 +24,9 @@ ESOVG plans among the obstacles that touch S only. Certificate: a path that is s
 subset of the obstacles and meets none of the others is feasible, hence shortest, among all of them
 (the paper's test "the path lies inside S" implies this; "no leg meets an obstacle left out" is
 sharper). IESOVG starts at ``rho`` and, while the certificate fails, adds the obstacles the path hit
-and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, or when a round adds nothing, it plans on
-the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
+and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, when a round adds nothing, or when a later
+round's subset holds more than half of the obstacles (a pruned search would cost about as much), it
+plans on the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import shapely
 from shapely.geometry import Polygon
 
 FULL_MAP_RHO = 180.0
+FULL_MAP_SHARE = 0.5  # after the first round, a subset holding more than this share goes to the full map
 
 Path = list[np.ndarray]
 
@@ -64,13 +66,17 @@ def legs_meeting(path: Sequence[np.ndarray], entities: np.ndarray, tree: shapely
 
 @dataclass(frozen=True, slots=True)
 class Rounds:
-    """The outcome of the ESOVG rounds: the path (None if none exists) and what the last round used."""
+    """The outcome of the ESOVG rounds: the path (None if none exists) and what the last round used.
+
+    ``missed`` lists the left-out blocked regions an uncertified path meets.
+    """
 
     path: Path | None
     mask: np.ndarray
     rho: float
     iterations: int
     certified: bool
+    missed: tuple[int, ...] = ()
 
 
 def iterate(
@@ -96,7 +102,8 @@ def iterate(
         k += 1
         if rho < FULL_MAP_RHO:
             mask[tree.query(rhombus(start, goal, rho), predicate="intersects")] = True
-        if rho >= FULL_MAP_RHO or (searched is not None and np.array_equal(mask, searched)):
+        adds_nothing = searched is not None and np.array_equal(mask, searched)
+        if rho >= FULL_MAP_RHO or adds_nothing or (k > 1 and mask.sum() > FULL_MAP_SHARE * total):
             mask = np.ones(total, dtype=bool)
             return Rounds(search(mask), mask, FULL_MAP_RHO, k, True)
         path = search(mask)
@@ -107,7 +114,7 @@ def iterate(
         if not len(hits):
             return Rounds(path, mask, rho, k, True)
         if rounds is not None and k >= rounds:
-            return Rounds(path, mask, rho, k, False)
+            return Rounds(path, mask, rho, k, False, tuple(int(h) for h in hits))
         searched = mask.copy()
         mask[hits] = True
         rho = min(rho + rho_step, FULL_MAP_RHO)

@@ -33,6 +33,7 @@ from sim_harness.transfer import (
     Peer,
     PlanChanged,
     UploadFailed,
+    plan_id,
 )
 
 Address = tuple[str, int]
@@ -111,8 +112,9 @@ class SimVehicle:
         self._transport: asyncio.DatagramTransport | None = None
         self._protocol: _Protocol | None = None
         self._task: asyncio.Task | None = None
+        self._error: Exception | None = None
         self._t0 = time.monotonic()
-        self._telemetry = Telemetry(config, self._flight, self._modes, self._now)
+        self._telemetry = Telemetry(config, self._flight, self._modes, self._now, self._wire_plan_ids)
         if config.plan is not None:
             self._preload(config.plan)
 
@@ -146,22 +148,28 @@ class SimVehicle:
         if transport is not None:
             transport.close()
             await self._protocol.closed  # the socket is closed once the loop has run the close
+        if self._error is not None:
+            raise RuntimeError("the simulated vehicle failed while running") from self._error
 
     async def _run(self) -> None:
         next_position = next_status = self._now()
         last = time.monotonic()
         while True:
             now = time.monotonic()
-            self._simulate((now - last) * self.config.speedup)
+            try:
+                self._simulate((now - last) * self.config.speedup)
+                now_s = self._now()
+                self._emit(self._transfer.poll(now_s))
+                if now_s >= next_status:
+                    next_status = now_s + STATUS_PERIOD_S
+                    self._send_status()
+                if now_s >= next_position:
+                    next_position = now_s + POSITION_PERIOD_S
+                    self._send(self._telemetry.global_position())
+            except Exception as exc:  # keep the link alive; stop() reports the first failure
+                self._counters["tick_errors"] += 1
+                self._error = self._error or exc
             last = now
-            now_s = self._now()
-            self._emit(self._transfer.poll(now_s))
-            if now_s >= next_status:
-                next_status = now_s + STATUS_PERIOD_S
-                self._send_status()
-            if now_s >= next_position:
-                next_position = now_s + POSITION_PERIOD_S
-                self._send(self._telemetry.global_position())
             await asyncio.sleep(TICK_S)
 
     # ----- observer API ---------------------------------------------------------------------------------
@@ -204,15 +212,23 @@ class SimVehicle:
 
     @property
     def counters(self) -> dict[str, int]:
-        """What the link did: rx_/tx_<MESSAGE> counts, uploads_accepted / uploads_failed, denied, ..."""
+        """What the link did, by key: rx_datagrams, rx_<MESSAGE>, tx_<MESSAGE>; commands and
+        command_<id>_result_<MAV_RESULT>; items_received, uploads_started, uploads_accepted (lists replaced
+        over the link, clears included), uploads_failed and upload_result_<MISSION_RESULT>, denied;
+        lists_set (set_mission / set_fence / set_rally / --plan); link_drops, rx_ignored_silent;
+        send_errors, handler_errors, tick_errors. Absent keys are 0."""
         return dict(self._counters)
 
     @property
     def plan_ids(self) -> dict[MissionType, int]:
-        """How many times each list was replaced (what MISSION_CURRENT's mission_id would track)."""
+        """How many times each list was replaced (on the wire, MISSION_CURRENT carries CRC32 content ids)."""
         return {
             kind: self._plan_ids[kind] for kind in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
         }
+
+    def _wire_plan_ids(self) -> tuple[int, int, int]:
+        lists = (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)
+        return tuple(plan_id(self._transfer.stored(kind)) for kind in lists)
 
     @property
     def parameters(self) -> dict[str, float]:
@@ -250,15 +266,15 @@ class SimVehicle:
 
     def set_mission(self, items) -> None:
         """Store a mission as if a ground station had uploaded it."""
-        self._handle(self._transfer.replace(MissionType.MISSION, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.MISSION, tuple(items)), from_link=False)
 
     def set_fence(self, items) -> None:
         """Store a fence as if a ground station had uploaded it."""
-        self._handle(self._transfer.replace(MissionType.FENCE, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.FENCE, tuple(items)), from_link=False)
 
     def set_rally(self, items) -> None:
         """Store rally points as if a ground station had uploaded them."""
-        self._handle(self._transfer.replace(MissionType.RALLY, tuple(items)))
+        self._handle(self._transfer.replace(MissionType.RALLY, tuple(items)), from_link=False)
 
     def _preload(self, plan) -> None:
         from missions import fence_to_items, mission_to_items, rally_to_items
@@ -358,14 +374,15 @@ class SimVehicle:
 
     def _emit(self, output: Output) -> None:
         """Act on the transfer machine's events first (a fault may silence the link), then send."""
-        self._handle(output)
+        self._handle(output, from_link=True)
         for send in output.sends:
             self._send(from_transfer(send.message, send.peer), to=send.peer)
 
-    def _handle(self, output: Output) -> None:
+    def _handle(self, output: Output, *, from_link: bool) -> None:
         for event in output.events:
             match event:
                 case PlanChanged():
+                    self._counters["uploads_accepted" if from_link else "lists_set"] += 1
                     self._plan_changed(event)
                 case ItemReceived():
                     self._counters["items_received"] += 1
@@ -379,7 +396,6 @@ class SimVehicle:
                     self._counters["denied"] += 1
 
     def _plan_changed(self, event: PlanChanged) -> None:
-        self._counters["uploads_accepted"] += 1
         self._plan_ids[event.mission_type] += 1
         if event.mission_type == MissionType.MISSION:
             self._flight.set_mission(event.items)
