@@ -23,6 +23,7 @@ from bench.timing import Growth
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "bench" / "results"
 
+CHART_TITLE = "One-shot time vs N, paper fields (log-log; from N = 1000 at the density of N = 200)"
 # our methods are repeated at a size only while their 5 runs fit in this (N = 5000 would not)
 OURS_BUDGET_S = 60.0
 PAPER_SIZES = (15, 30, 45, 60, 75, 90, 105, 120, 135, 150, 200, 500, 1000, 5000)
@@ -159,9 +160,7 @@ def write(profile: Profile, sections: list[Section], elapsed_s: float) -> None:
     figures = summary.collect(sections, profile.name, profile.runs, elapsed_s)
     (profile.out / "summary.json").write_text(json.dumps(figures, indent=1) + "\n")
     (profile.out / "summary.md").write_text("# Benchmark summary\n\n" + summary.markdown(figures) + "\n")
-    (profile.out / "chart.svg").write_text(
-        chart_svg(summary.chart_series(figures), title="One-shot time vs N, paper fields (log-log)")
-    )
+    (profile.out / "chart.svg").write_text(chart_svg(summary.chart_series(figures), title=CHART_TITLE))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
