@@ -1,12 +1,4 @@
-"""Input validation, normalisation to shapely polygons, and configuration-space inflation.
-
-Inflation is conservative. GEOS approximates a round join by chords whose angular step is at most
-1.5 x (pi / 2) / quad_segs (it rounds the segment count of each fillet to the nearest integer), so a
-chord sits at radius * cos(3 pi / (8 quad_segs)) from the corner. Buffering by
-``margin / cos(3 pi / (8 quad_segs))`` therefore gives a polygon that circumscribes every arc and
-contains the true Minkowski sum of the obstacle and a disc of radius ``margin``; the same factor on a
-negative buffer keeps the deflated fence inside the true inner offset.
-"""
+"""Input validation, normalisation to shapely polygons, and shared array helpers."""
 
 from __future__ import annotations
 
@@ -20,9 +12,6 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planner.errors import InvalidGeometryError, InvalidOptionError
-
-QUAD_SEGS = 8
-CIRCUMSCRIBE = 1.0 / math.cos(3.0 * math.pi / (8.0 * QUAD_SEGS)) * (1.0 + 1e-9)
 
 Point = tuple[float, float]
 
@@ -156,20 +145,6 @@ def _batch_polygons(arrays: list[np.ndarray]) -> list[Polygon | None]:
     return [p if ok else None for p, ok in zip(polys, good, strict=True)]
 
 
-def inflate(geoms: np.ndarray, margin: float) -> np.ndarray:
-    """Each obstacle grown by ``margin`` (conservatively; see the module docstring)."""
-    if margin == 0.0:
-        return geoms
-    return shapely.buffer(geoms, margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
-
-
-def deflate(fence: BaseGeometry, margin: float) -> BaseGeometry:
-    """The fence shrunk by ``margin`` (conservatively): the points that keep ``margin`` from its edge."""
-    if margin == 0.0:
-        return fence
-    return shapely.buffer(fence, -margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
-
-
 def object_array(items: Iterable[Any]) -> np.ndarray:
     """A 1-D numpy object array of geometries (what shapely's vectorised functions take)."""
     items = list(items)
@@ -184,3 +159,16 @@ def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def translate(geoms: Any, offset: np.ndarray) -> Any:
     """Geometry (or an array of it) shifted by ``-offset``: to the local frame."""
     return shapely.transform(geoms, lambda coords: coords - offset)
+
+
+def ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Open ring coordinates of all ``geoms`` (free space on the left), their ring and geometry ids.
+
+    ``free_inside=False`` is for obstacles (shells clockwise), ``True`` for the fence region.
+    """
+    parts, part_geom = shapely.get_parts(geoms, return_index=True)
+    parts = shapely.orient_polygons(parts, exterior_cw=not free_inside)
+    rings, ring_part = shapely.get_rings(parts, return_index=True)
+    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
+    closing = np.append(coord_ring[1:] != coord_ring[:-1], True) if len(coord_ring) else np.zeros(0, bool)
+    return coords[~closing], coord_ring[~closing], part_geom[ring_part]

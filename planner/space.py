@@ -19,11 +19,10 @@ from planner.geometry import (
     as_obstacles,
     as_point,
     as_polygonal,
-    deflate,
-    inflate,
     object_array,
     translate,
 )
+from planner.inflation import deflate, inflate
 from planner.merge import merge
 from planner.result import Plan
 from planner.search import shortest_path
@@ -217,7 +216,9 @@ def plan(
     ``method`` is ``"vg"`` (full visibility graph), ``"esovg"`` (one pass over the obstacles touching
     the equilateral space of opening angle ``rho`` degrees; raises NoPathError if its path would meet
     an obstacle it left out) or ``"iesovg"`` (widening ``rho`` by ``rho_step`` until certified, with a
-    full-map fallback). ``margin`` is the clearance in metres from obstacles and the fence edge.
+    full-map fallback). ``margin`` is the clearance in metres from obstacles and the fence edge:
+    edges are offset by exactly ``margin``, round corners by tangent chains that stay within 1 % of it
+    (``planner.inflation``), so a corridor closes when it is at most 2 x ``margin`` wide.
     Raises InvalidGeometryError (a ValueError) for bad input, InvalidOptionError (a ValueError) for
     a bad method or angle, and NoPathError when no path exists; messages number obstacles from 0 in
     the order given.

@@ -19,7 +19,7 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from planner.geometry import cross, object_array
+from planner.geometry import cross, object_array, ring_arrays
 from planner.merge import Blocked
 
 CHUNK = 8
@@ -56,22 +56,12 @@ class Scene:
     convex: np.ndarray  # (len(entities) + 1,) bool: a single convex ring (the fence region: False)
 
 
-def _ring_arrays(geoms: np.ndarray, *, free_inside: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Open ring coordinates of all ``geoms`` (free space on the left), their ring and geometry ids."""
-    parts, part_geom = shapely.get_parts(geoms, return_index=True)
-    parts = shapely.orient_polygons(parts, exterior_cw=not free_inside)
-    rings, ring_part = shapely.get_rings(parts, return_index=True)
-    coords, coord_ring = shapely.get_coordinates(rings, return_index=True)
-    closing = np.append(coord_ring[1:] != coord_ring[:-1], True) if len(coord_ring) else np.zeros(0, bool)
-    return coords[~closing], coord_ring[~closing], part_geom[ring_part]
-
-
 def build_scene(blocked: Blocked) -> Scene:
     """Arrays for ``blocked`` (built once per configuration space)."""
     entities = object_array(blocked.entities)
-    coords, ring, ring_geom = _ring_arrays(entities, free_inside=False)
+    coords, ring, ring_geom = ring_arrays(entities, free_inside=False)
     if blocked.region is not None and not blocked.region.is_empty:
-        rc, rr, _ = _ring_arrays(object_array((blocked.region,)), free_inside=True)
+        rc, rr, _ = ring_arrays(object_array((blocked.region,)), free_inside=True)
         offset = int(ring.max()) + 1 if len(ring) else 0
         coords = np.concatenate([coords, rc])
         ring = np.concatenate([ring, rr + offset])

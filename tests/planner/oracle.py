@@ -1,7 +1,8 @@
 """Independent shortest-path oracles for the planner tests.
 
-``naive_length`` builds its own configuration space with shapely (buffer by the documented
-circumscribing factor, union, difference), takes *every* vertex of the free space as a node and tests
+``naive_length`` builds its own configuration space with shapely (obstacles grown and the fence shrunk
+by the planner's inflation, which test_inflation checks on its own against shapely; union,
+difference), takes *every* vertex of the free space as a node and tests
 *every* pair with shapely's ``covers`` — none of the planner's node selection, tangent filters,
 orientation tests or search. ``extremity_length`` asks extremitypathfinder on the same free space.
 Neither knows about pinch points; scenes with pinches carry hand-computed lengths instead.
@@ -16,7 +17,8 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon, box
 
-from planner.geometry import CIRCUMSCRIBE, QUAD_SEGS
+from planner.geometry import object_array
+from planner.inflation import deflate, inflate
 
 
 def _polygon(obj):
@@ -27,12 +29,12 @@ def free_space(start, goal, obstacles, fence=None, margin=0.0):
     """The region a path may use: (deflated fence or a wide box) minus the inflated obstacles."""
     geoms = [_polygon(o) for o in obstacles]
     if margin:
-        geoms = [g.buffer(margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS) for g in geoms]
+        geoms = list(inflate(object_array(geoms), margin))
     blocked = shapely.union_all(geoms) if geoms else Polygon()
     if fence is not None:
         outer = _polygon(fence)
         if margin:
-            outer = outer.buffer(-margin * CIRCUMSCRIBE, quad_segs=QUAD_SEGS)
+            outer = deflate(outer, margin)
     else:
         pts = np.array([start, goal], dtype=float)
         lo = pts.min(axis=0)
