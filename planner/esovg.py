@@ -27,6 +27,14 @@ sharper). IESOVG starts at ``rho`` and, while the certificate fails, adds the ob
 and widens ``rho`` by ``rho_step``; at rho >= 180 degrees, when a round adds nothing, or when a later
 round's subset holds more than half of the obstacles (a pruned search would cost about as much), it
 plans on the full map. If a subset has no path, neither has the full map, so "no path" is final at any round.
+
+Small maps (at most SMALL_MAP_ENTITIES blocked regions after merging) go to the full map up front.
+There the rhombus can leave out only a few regions, and whenever the straight line is blocked the
+first round's path tends to meet one it left out, so the rounds cost a pruned search plus the full
+one. On the demo mission (7 zones, 190 corners, the straight line crossing the wall) IESOVG took
+1.5x VG's time that way (2 rounds, about 10.8 ms vs 7.2 ms); up front it is VG's search. Slaloms of
+a few walls with clutter (12 or more regions) still gain from the rounds (0.2-0.8x VG), so the
+threshold stays low.
 """
 
 from __future__ import annotations
@@ -41,6 +49,7 @@ from shapely.geometry import Polygon
 
 FULL_MAP_RHO = 180.0
 FULL_MAP_SHARE = 0.5  # after the first round, a subset holding more than this share goes to the full map
+SMALL_MAP_ENTITIES = 8  # IESOVG on a map with at most this many blocked regions plans on the full map at once
 
 Path = list[np.ndarray]
 
@@ -90,7 +99,8 @@ def iterate(
     tree: shapely.STRtree,
     search: Callable[[np.ndarray], Path | None],
 ) -> Rounds:
-    """Run ESOVG rounds (``rounds=1`` is plain ESOVG; ``None`` is IESOVG until certified).
+    """Run ESOVG rounds (``rounds=1`` is plain ESOVG; ``None`` is IESOVG until certified, on the full
+    map at once when the map is small).
 
     ``search(mask)`` plans among the blocked regions selected by the boolean ``mask``.
     """
@@ -100,6 +110,8 @@ def iterate(
     k = 0
     while True:
         k += 1
+        if k == 1 and rounds is None and total <= SMALL_MAP_ENTITIES:
+            rho = FULL_MAP_RHO
         if rho < FULL_MAP_RHO:
             mask[tree.query(rhombus(start, goal, rho), predicate="intersects")] = True
         adds_nothing = searched is not None and np.array_equal(mask, searched)

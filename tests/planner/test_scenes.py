@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from shapely.geometry import box
 
 import planner
+import planner.esovg
 from tests.planner.checks import assert_feasible
 from tests.planner.oracle import naive_length
 from tests.planner.scenes import NARROW_GAP_CLOSED, NARROW_GAP_OPEN, SCENES, Scene
@@ -28,8 +30,11 @@ def expected_length(scene: Scene) -> float | None:
 
 
 @pytest.mark.parametrize("scene", SCENES, ids=lambda s: s.name)
-@pytest.mark.parametrize("method", ["vg", "iesovg"])
-def test_scene_shortest_and_feasible(scene: Scene, method: str):
+@pytest.mark.parametrize("method", ["vg", "iesovg", "iesovg-rounds"])
+def test_scene_shortest_and_feasible(scene: Scene, method: str, monkeypatch):
+    if method == "iesovg-rounds":  # the rounds themselves, which small maps skip by default
+        monkeypatch.setattr(planner.esovg, "SMALL_MAP_ENTITIES", 0)
+        method = "iesovg"
     if not scene.feasible:
         with pytest.raises(planner.NoPathError, match="no collision-free path"):
             planner.plan(scene.start, scene.goal, scene.obstacles, fence=scene.fence, margin=scene.margin)
@@ -97,3 +102,16 @@ def test_large_coordinates_give_the_same_length():
         b = planner.plan(far.start, far.goal, far.obstacles, fence=far.fence, margin=far.margin)
         assert b.length == pytest.approx(a.length, rel=REL)
         assert len(a.waypoints) == len(b.waypoints)
+
+
+def test_small_map_goes_to_the_full_map_up_front(monkeypatch):
+    """At most SMALL_MAP_ENTITIES regions: one full-map search, not a pruned round and then the full map."""
+    walls = [box(200, -120, 260, 260), [(380, -220), (470, -60), (340, -40)], box(520, 20, 580, 100)]
+    start, goal = (0.0, 0.0), (700.0, 150.0)
+    vg = planner.plan(start, goal, walls, margin=5.0, method="vg")
+    ies = planner.plan(start, goal, walls, margin=5.0)
+    assert ies.iterations == 1 and ies.rho == 180.0 and ies.obstacles_used == 3 and ies.optimal
+    assert ies.length == pytest.approx(vg.length, rel=REL) and ies.waypoints == vg.waypoints
+    monkeypatch.setattr(planner.esovg, "SMALL_MAP_ENTITIES", 0)
+    rounds = planner.plan(start, goal, walls, margin=5.0)
+    assert rounds.iterations == 2 and rounds.length == pytest.approx(vg.length, rel=REL)
