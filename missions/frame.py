@@ -17,10 +17,19 @@ import math
 
 import pymap3d
 
-from .model import LatLon, check_position
+from .errors import MissionValidationError
+from .model import LatLon, as_float, check_position
 
 _INVERSE_STEPS = 6
 _INVERSE_TOLERANCE_M = 1e-9
+
+
+def _finite(value: float, what: str) -> float:
+    """`value` as a finite float, or a MissionValidationError naming `what`."""
+    number = as_float(value, what)
+    if not math.isfinite(number):
+        raise MissionValidationError(f"{number!r} is not a finite number of metres", item=what)
+    return number
 
 
 class LocalFrame:
@@ -32,7 +41,7 @@ class LocalFrame:
         self.latitude_deg, self.longitude_deg = check_position(
             latitude_deg, longitude_deg, "local frame origin"
         )
-        self.altitude_m = float(altitude_m)
+        self.altitude_m = _finite(altitude_m, "local frame origin altitude_m")
 
     def __repr__(self) -> str:
         return f"LocalFrame({self.latitude_deg!r}, {self.longitude_deg!r}, {self.altitude_m!r})"
@@ -54,10 +63,11 @@ class LocalFrame:
         return (self.latitude_deg, self.longitude_deg)
 
     def to_local(self, latitude_deg: float, longitude_deg: float) -> tuple[float, float]:
-        """(east_m, north_m) of a position (on the ellipsoid)."""
+        """(east_m, north_m) of a position (on the ellipsoid); a bad lat/lon is a MissionValidationError."""
+        lat, lon = check_position(latitude_deg, longitude_deg, "position")
         east, north, _ = pymap3d.geodetic2enu(
-            latitude_deg,
-            longitude_deg,
+            lat,
+            lon,
             0.0,
             self.latitude_deg,
             self.longitude_deg,
@@ -66,7 +76,12 @@ class LocalFrame:
         return (float(east), float(north))
 
     def to_global(self, east_m: float, north_m: float) -> LatLon:
-        """(latitude_deg, longitude_deg) of the point on the ellipsoid whose plane position is given."""
+        """(latitude_deg, longitude_deg) of the point on the ellipsoid whose plane position is given.
+
+        Non-finite metres are a MissionValidationError (never a NaN position).
+        """
+        east_m = _finite(east_m, "east_m")
+        north_m = _finite(north_m, "north_m")
         up = 0.0
         lat = lon = 0.0
         for _ in range(_INVERSE_STEPS):

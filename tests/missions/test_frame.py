@@ -1,12 +1,13 @@
 """LocalFrame against geographiclib's geodesic as an independent oracle."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 from geographiclib.geodesic import Geodesic
 
-from missions import LocalFrame
+from missions import LocalFrame, MissionValidationError
 
 GEOD = Geodesic.WGS84
 ORIGINS = [(47.397742, 8.545594), (-35.363261, 149.165230), (64.1, -21.9), (0.5, -179.99)]
@@ -72,3 +73,61 @@ def test_flat_earth_would_fail_this_test():
 def test_altitude_does_not_change_horizontal_metres():
     low, high = LocalFrame(47.0, 8.0, 0.0), LocalFrame(47.0, 8.0, 3000.0)
     assert low.to_local(47.01, 8.01) == high.to_local(47.01, 8.01)
+
+
+@pytest.mark.parametrize(
+    ("lat", "lon", "reason"),
+    [
+        (math.nan, 8.0, "latitude nan"),
+        (47.0, math.nan, "longitude nan"),
+        (math.inf, 8.0, "latitude inf"),
+        (47.0, -math.inf, "longitude -inf"),
+        (90.5, 8.0, "latitude 90.5 out of range"),
+        (47.0, 180.5, "longitude 180.5 out of range"),
+        ("north", 8.0, "not numeric"),
+    ],
+)
+def test_to_local_refuses_non_finite_or_out_of_range_positions(lat, lon, reason):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no pymap3d RuntimeWarning on the way to the error
+        with pytest.raises(MissionValidationError, match=reason) as refused:
+            LocalFrame(47.0, 8.0).to_local(lat, lon)
+    assert isinstance(refused.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    ("east", "north", "where"),
+    [
+        (math.nan, 0.0, "east_m"),
+        (0.0, math.inf, "north_m"),
+        (-math.inf, 0.0, "east_m"),
+        (None, 0.0, "east_m"),
+    ],
+)
+def test_to_global_refuses_non_finite_metres(east, north, where):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MissionValidationError, match=where):
+            LocalFrame(47.0, 8.0).to_global(east, north)
+
+
+@pytest.mark.parametrize(
+    ("origin", "reason"),
+    [
+        ((math.nan, 8.0), "latitude nan"),
+        ((47.0, math.inf), "longitude inf"),
+        ((-91.0, 8.0), "latitude -91.0 out of range"),
+        ((47.0, 8.0, math.nan), "altitude_m"),
+    ],
+)
+def test_origin_must_be_finite_and_in_range(origin, reason):
+    with pytest.raises(MissionValidationError, match=reason):
+        LocalFrame(*origin)
+
+
+def test_every_result_is_finite_for_any_valid_input():
+    frame = LocalFrame(47.0, 8.0)
+    for lat, lon in [(-90.0, -180.0), (90.0, 180.0), (-47.0, -172.0), (0.0, 0.0)]:
+        assert all(math.isfinite(v) for v in frame.to_local(lat, lon))
+    for east, north in [(1e7, 1e7), (-3e7, 2e7), (0.0, 0.0)]:
+        assert all(math.isfinite(v) for v in frame.to_global(east, north))
