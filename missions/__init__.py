@@ -27,6 +27,7 @@ from .model import (
     Scenario,
     VehicleType,
     Waypoint,
+    document_scenario,
 )
 from .path import path_to_mission
 from .records import (
@@ -68,6 +69,7 @@ __all__ = [
     "circle_polygon",
     "circle_sides",
     "deg_to_e7",
+    "document_scenario",
     "e7_to_deg",
     "example_path",
     "fence_to_items",

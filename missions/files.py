@@ -8,8 +8,8 @@ from pathlib import Path
 
 from .errors import MissionFormatError
 from .formats import geojson, qgc_plan, scenario, waypoints
-from .formats._common import PathLike, read_text, write_text
-from .model import AltitudeFrame, Fence, PlanDocument, Scenario, VehicleType
+from .formats._common import PathLike, located, read_text, write_text
+from .model import Fence, PlanDocument, Scenario, document_scenario
 
 DOCUMENT_EXTENSIONS = {".plan": "plan", ".waypoints": "waypoints", ".txt": "waypoints", ".geojson": "geojson"}
 SCENARIO_EXTENSIONS = (".yaml", ".yml")
@@ -85,8 +85,12 @@ def _waypoint_files(path: PathLike, doc: PlanDocument) -> list[tuple[Path, PlanD
     return files
 
 
-def save_document(path: PathLike, doc: PlanDocument) -> list[Path]:
+def save_document(path: PathLike, doc: PlanDocument, *, scenario: Scenario | None = None) -> list[Path]:
     """Write `doc` in the format of the extension (.plan, .waypoints, .geojson); returns the files written.
+
+    GeoJSON also carries what `load_scenario` needs (home, start and goal Points, the scenario's
+    properties): from `scenario` when given (the scenario the mission was planned for, with its extra
+    obstacles), else from the mission itself (see `document_scenario`). Other formats ignore `scenario`.
 
     A waypoint file holds one list, so a document with a mission and a fence (or rally points) is written
     as PATH (the mission) plus STEM.fence.waypoints and STEM.rally.waypoints beside it: nothing is dropped.
@@ -95,7 +99,7 @@ def save_document(path: PathLike, doc: PlanDocument) -> list[Path]:
     if suffix == ".plan":
         qgc_plan.save(path, doc)
     elif suffix in (".geojson", ".json"):
-        geojson.save(path, doc)
+        geojson.save(path, doc, scenario=scenario)
     elif suffix in (".waypoints", ".txt"):
         files = _waypoint_files(path, doc)
         texts = [(target, waypoints.dumps(part)) for target, part in files]  # all checked before any write
@@ -111,25 +115,8 @@ def save_document(path: PathLike, doc: PlanDocument) -> list[Path]:
 
 def _document_scenario(doc: PlanDocument, file: str, name: str) -> Scenario:
     """A scenario from a plan file: its fence, home, and its mission's first and last positions."""
-    mission = doc.mission
-    positions = mission.positions() if mission else ()
-    if mission is None or len(positions) < 2:
-        raise MissionFormatError(
-            file, "mission", "needs a mission with at least two positions (start and goal)"
-        )
-    home = mission.home
-    if home is None:
-        raise MissionFormatError(file, "mission", "needs a planned home position")
-    relative = [w.altitude_m for w in mission.items if w.frame == AltitudeFrame.RELATIVE and w.altitude_m]
-    return Scenario(
-        home,
-        positions[0],
-        positions[-1],
-        doc.fence,
-        cruise_altitude_m=max(relative) if relative else 30.0,
-        vehicle_type=doc.vehicle_type or VehicleType.COPTER,
-        name=name,
-    )
+    with located(file, "mission"):
+        return document_scenario(doc, name=name)
 
 
 def load_scenario(path: PathLike) -> Scenario:

@@ -431,3 +431,30 @@ class PlanDocument:
             object.__setattr__(
                 self, "vehicle_type", as_choice(VehicleType, self.vehicle_type, "document vehicle_type")
             )
+
+
+def document_scenario(doc: PlanDocument, *, name: str = "") -> Scenario:
+    """The scenario a planned document flies: its mission's planned home, first and last positions (start
+    and goal), the document's fence, the highest relative altitude as cruise altitude, its vehicle type.
+
+    A `MissionValidationError` (item "mission") when the document has no mission with two positions or no
+    planned home.
+    """
+    mission = doc.mission
+    positions = mission.positions() if mission else ()
+    if mission is None or len(positions) < 2:
+        raise MissionValidationError(
+            "needs a mission with at least two positions (start and goal)", item="mission"
+        )
+    if mission.home is None:
+        raise MissionValidationError("needs a planned home position", item="mission")
+    relative = [w.altitude_m for w in mission.items if w.frame == AltitudeFrame.RELATIVE and w.altitude_m]
+    return Scenario(
+        mission.home,
+        positions[0],
+        positions[-1],
+        doc.fence,
+        cruise_altitude_m=max(relative) if relative else 30.0,
+        vehicle_type=doc.vehicle_type or VehicleType.COPTER,
+        name=name,
+    )

@@ -16,7 +16,11 @@ Positions are [longitude, latitude] (an optional third value is an altitude). Ea
 | LineString [[lon, lat, alt], ...] | `mission`, `path` | waypoints there (alt relative to home) |
 
 A scenario's other fields (`name`, `margin_m`, `cruise_altitude_m`, `vehicle_type`) are the
-FeatureCollection's `properties` member. On output exterior rings are counter-clockwise and holes
+FeatureCollection's `properties` member. A document with a planned mission (home and two positions) is
+written with `start` and `goal` Points too (its first and last positions, or those of the scenario passed
+to `dumps`), so `loads_scenario` reads the output of `companion plan -o route.geojson` back.
+
+On output exterior rings are counter-clockwise and holes
 clockwise; on input any orientation is accepted. A mission is written as its positions only (a
 LineString), so commands other than waypoints do not survive GeoJSON: use .plan for missions.
 """
@@ -27,7 +31,7 @@ import json
 from collections.abc import Sequence
 from typing import Any
 
-from ..errors import MissionFormatError
+from ..errors import MissionFormatError, MissionValidationError
 from ..model import (
     AltitudeFrame,
     Circle,
@@ -40,6 +44,7 @@ from ..model import (
     Scenario,
     Waypoint,
     check_polygon,
+    document_scenario,
 )
 from ._common import PathLike, located, mapping, number, read_text, require, sequence, write_text
 
@@ -102,37 +107,74 @@ def _collection(features: list[dict[str, Any]], properties: dict[str, Any] | Non
     return json.dumps(collection, indent=2, allow_nan=False) + "\n"
 
 
-def dumps(doc: PlanDocument) -> str:
-    """A FeatureCollection of the document's fence, rally points, home and mission path."""
-    features = _fence_features(doc.fence)
-    features += [_point((p.latitude_deg, p.longitude_deg), "rally", p.altitude_m) for p in doc.rally]
-    if doc.mission is not None:
-        if doc.mission.home is not None:
-            features.append(_point(doc.mission.home.position, "home", doc.mission.home.altitude_m))  # type: ignore[arg-type]
-        line = _mission_feature(doc.mission)
-        if line is not None:
-            features.append(line)
-    return _collection(features)
+def _home_feature(home: Waypoint) -> dict[str, Any]:
+    return _point(home.position, "home", home.altitude_m)  # type: ignore[arg-type]
 
 
-def dumps_scenario(scenario: Scenario, *, path: Sequence[LatLon] | None = None) -> str:
-    """A FeatureCollection of a scenario (and a planned path, as a `path` LineString at cruise altitude)."""
-    features = _fence_features(scenario.fence)
-    features += [_polygon(p, "obstacle") for p in scenario.obstacles]
-    features.append(_point(scenario.home.position, "home", scenario.home.altitude_m))  # type: ignore[arg-type]
+def _scenario_features(scenario: Scenario, *, with_home: bool = True) -> list[dict[str, Any]]:
+    """The scenario's extra obstacles, home (unless the caller writes one), start (when set) and goal."""
+    features = [_polygon(p, "obstacle") for p in scenario.obstacles]
+    if with_home:
+        features.append(_home_feature(scenario.home))
     if scenario.start is not None:
         features.append(_point(scenario.start, "start"))
     features.append(_point(scenario.goal, "goal"))
-    if path:
-        coordinates = [[lon, lat, scenario.cruise_altitude_m] for lat, lon in path]
-        features.append(_feature({"type": "LineString", "coordinates": coordinates}, role="path"))
-    properties = {
+    return features
+
+
+def _scenario_properties(scenario: Scenario) -> dict[str, Any]:
+    return {
         "name": scenario.name,
         "margin_m": scenario.margin_m,
         "cruise_altitude_m": scenario.cruise_altitude_m,
         "vehicle_type": scenario.vehicle_type.value,
     }
+
+
+def _planned_scenario(doc: PlanDocument) -> tuple[Scenario | None, dict[str, Any] | None]:
+    """The scenario a document's mission flies and the properties it tells for sure, or (None, None)."""
+    try:
+        scenario = document_scenario(doc)
+    except MissionValidationError:
+        return None, None
+    properties: dict[str, Any] = {"cruise_altitude_m": scenario.cruise_altitude_m}
+    if doc.vehicle_type is not None:
+        properties["vehicle_type"] = doc.vehicle_type.value
+    return scenario, properties
+
+
+def dumps(doc: PlanDocument, *, scenario: Scenario | None = None) -> str:
+    """A FeatureCollection of the document's fence, rally points, home and mission path.
+
+    It also holds what `loads_scenario` needs, so that a planned document reads back as a scenario: the
+    `scenario` it was planned for (its obstacles, home, start, goal and properties) when given, else
+    the mission's home, first and last positions as home, `start` and `goal` (see `document_scenario`).
+    """
+    if scenario is not None:
+        planned, properties = scenario, _scenario_properties(scenario)
+    else:
+        planned, properties = _planned_scenario(doc)
+    mission_home = doc.mission.home if doc.mission is not None else None
+    features = _fence_features(doc.fence)
+    features += [_point((p.latitude_deg, p.longitude_deg), "rally", p.altitude_m) for p in doc.rally]
+    if mission_home is not None:
+        features.append(_home_feature(mission_home))  # one home: the mission's wins over the scenario's
+    if planned is not None:
+        features += _scenario_features(planned, with_home=mission_home is None)
+    if doc.mission is not None:
+        line = _mission_feature(doc.mission)
+        if line is not None:
+            features.append(line)
     return _collection(features, properties)
+
+
+def dumps_scenario(scenario: Scenario, *, path: Sequence[LatLon] | None = None) -> str:
+    """A FeatureCollection of a scenario (and a planned path, as a `path` LineString at cruise altitude)."""
+    features = _fence_features(scenario.fence) + _scenario_features(scenario)
+    if path:
+        coordinates = [[lon, lat, scenario.cruise_altitude_m] for lat, lon in path]
+        features.append(_feature({"type": "LineString", "coordinates": coordinates}, role="path"))
+    return _collection(features, _scenario_properties(scenario))
 
 
 # ---------------------------------------------------------------- reading
@@ -358,5 +400,5 @@ def load_scenario(path: PathLike) -> Scenario:
     return loads_scenario(read_text(path), file=str(path))
 
 
-def save(path: PathLike, doc: PlanDocument) -> None:
-    write_text(path, dumps(doc))
+def save(path: PathLike, doc: PlanDocument, *, scenario: Scenario | None = None) -> None:
+    write_text(path, dumps(doc, scenario=scenario))

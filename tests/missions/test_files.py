@@ -1,6 +1,7 @@
 """load_document / save_document / load_scenario dispatch, and the shipped examples."""
 
 import math
+from dataclasses import replace
 
 import pytest
 from shapely.geometry import LineString, Point
@@ -10,10 +11,12 @@ from missions import (
     LocalFrame,
     MissionFormatError,
     PlanDocument,
+    document_scenario,
     example_path,
     fence_to_local,
     load_document,
     load_scenario,
+    path_to_mission,
     save_document,
     save_scenario,
 )
@@ -148,3 +151,65 @@ def test_examples_have_a_route_longer_than_the_straight_line(name):
     assert path and length > start.distance(goal) * 1.01
     if name == "cup_trap":
         assert path[1][0] < start.x  # the only way out of the cup is backwards, away from the goal
+
+
+def _same_position(a, b) -> bool:
+    """Equal within 1e-10 degrees (~0.01 mm): the route's ends went through metres and back."""
+    return a == pytest.approx(b, abs=1e-10)
+
+
+def _planned(scenario):
+    """The mission `companion plan` writes for a scenario: home -> (a detour) -> goal at cruise altitude."""
+    frame = LocalFrame(*scenario.home.position, scenario.home.altitude_m)
+    goal_m = frame.to_local(*scenario.goal)
+    path_m = [frame.to_local(*scenario.start_position), (goal_m[0] / 2, goal_m[1] / 2 + 40.0), goal_m]
+    return path_to_mission(
+        path_m, frame, cruise_altitude_m=scenario.cruise_altitude_m, takeoff=True, final_action="rtl",
+        home=scenario.home,
+    )  # fmt: skip
+
+
+def test_a_planned_document_as_geojson_reads_back_as_its_scenario(tmp_path):
+    """What `companion plan x.yaml -o x.geojson` writes (save_document of mission + fence) is a scenario."""
+    demo = load_scenario(example_path("demo"))
+    doc = PlanDocument(mission=_planned(demo), fence=demo.fence, rally=())
+    save_document(tmp_path / "route.geojson", doc)
+    again = load_scenario(tmp_path / "route.geojson")
+    assert again == document_scenario(doc)
+    assert again.home == demo.home and again.fence == demo.fence
+    assert again.cruise_altitude_m == demo.cruise_altitude_m
+    assert _same_position(again.start, demo.start_position) and _same_position(again.goal, demo.goal)
+    read = load_document(tmp_path / "route.geojson")  # GeoJSON keeps a mission's positions only
+    assert read.fence == doc.fence and read.mission.positions() == doc.mission.positions()
+
+
+def test_a_planned_document_with_its_scenario_round_trips_the_scenario(tmp_path):
+    demo = load_scenario(example_path("demo"))
+    lat, lon = demo.goal
+    # counter-clockwise in [lon, lat], as GeoJSON writes exteriors, so the vertex order survives
+    scenario = replace(demo, obstacles=(((lat, lon), (lat, lon + 1e-4), (lat + 1e-4, lon)),), name="demo")
+    doc = PlanDocument(mission=_planned(scenario), fence=scenario.fence, rally=())
+    save_document(tmp_path / "route.geojson", doc, scenario=scenario)
+    assert load_scenario(tmp_path / "route.geojson") == scenario
+    read = load_document(tmp_path / "route.geojson")
+    assert read.mission.positions() == doc.mission.positions()
+    assert read.fence.exclusion_polygons == scenario.fence.exclusion_polygons + scenario.obstacles
+
+
+def test_a_document_without_a_route_is_not_a_scenario(tmp_path):
+    save_document(tmp_path / "fence.geojson", PlanDocument(fence=FENCE))
+    with pytest.raises(MissionFormatError, match="role 'home'"):
+        load_scenario(tmp_path / "fence.geojson")
+
+
+def test_companion_plan_geojson_output_reads_back_as_a_scenario(tmp_path, capsys):
+    """The real `companion plan demo.yaml -o route.geojson`, then `missions.load_scenario` of its output."""
+    from companion.cli import main
+
+    demo = load_scenario(example_path("demo"))
+    out = tmp_path / "route.geojson"
+    assert main(["plan", str(example_path("demo.yaml")), "-o", str(out)]) == 0, capsys.readouterr().err
+    again = load_scenario(out)
+    assert again.home == demo.home
+    assert _same_position(again.start, demo.start_position) and _same_position(again.goal, demo.goal)
+    assert again.fence == demo.fence and again.cruise_altitude_m == demo.cruise_altitude_m
