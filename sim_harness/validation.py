@@ -24,6 +24,11 @@ FENCE_FRAMES = frozenset(
     {Frame.GLOBAL, Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT, Frame.GLOBAL_RELATIVE_ALT_INT}
 )
 
+POSITION_FREE_IN_MISSION_FRAME = frozenset({Command.NAV_RETURN_TO_LAUNCH, Command.NAV_DELAY})
+"""NAV commands that use no position: accepted in MAV_FRAME_MISSION (2), where QGC and missions put RTL."""
+HERE_IN_MISSION_FRAME = frozenset({Command.NAV_LAND})
+"""NAV commands accepted in MAV_FRAME_MISSION with lat/lon 0, 0 ('here'; the altitude is not used)."""
+
 NAV_COMMANDS_MAX = 95
 """MAV_CMD values up to this are NAV commands with a position (MAV_CMD_NAV_LAST)."""
 
@@ -46,6 +51,18 @@ def _position_result(item: MissionItemRecord) -> MissionResult:
     return MissionResult.ACCEPTED
 
 
+def _position_free(item: MissionItemRecord) -> bool:
+    """True when a NAV item uses neither its position nor its altitude, so its frame does not matter.
+
+    RTL flies home whatever x/y/z say; LAND with lat/lon 0, 0 lands where the vehicle is (ArduPilot reads
+    0, 0 as 'current position'). Items that fly to a position or climb to an altitude (WAYPOINT, TAKEOFF,
+    LOITER_*) need a global frame: MAV_FRAME_MISSION says nothing of how to read x/y/z.
+    """
+    if item.command in POSITION_FREE_IN_MISSION_FRAME:
+        return True
+    return item.command in HERE_IN_MISSION_FRAME and item.x == 0 and item.y == 0
+
+
 def _mission_item_result(item: MissionItemRecord) -> MissionResult:
     if item.command in FENCE_COMMANDS or item.command == Command.NAV_RALLY_POINT:
         return MissionResult.UNSUPPORTED
@@ -53,6 +70,8 @@ def _mission_item_result(item: MissionItemRecord) -> MissionResult:
         # DO_ / CONDITION_ commands carry no position: any frame is accepted, as the autopilots do.
         if item.command == Command.DO_CHANGE_SPEED and not item.param2 >= -2:
             return MissionResult.INVALID_PARAM2
+        return MissionResult.ACCEPTED
+    if item.frame == Frame.MISSION and _position_free(item):
         return MissionResult.ACCEPTED
     if item.frame not in GLOBAL_FRAMES:
         return MissionResult.UNSUPPORTED_FRAME

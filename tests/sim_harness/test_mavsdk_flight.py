@@ -9,6 +9,7 @@ import pytest
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.plugins.action import ActionError, ActionResult
 
+import missions
 from missions.records import Command, Frame, MissionType
 from tests.sim_harness.gcs import mavsdk_session, to_mavsdk
 from tests.sim_harness.pymav import PymavlinkGcs
@@ -193,5 +194,36 @@ def test_set_position_target_moves_an_ardupilot_vehicle_in_guided():
                     0, 0, 0, 0, 0, 0, 0, 0,
                 )  # fmt: skip
                 await vehicle.wait_until(lambda v: passes_in_order(v.track, [target]), timeout_s=10)
+
+    run(scenario())
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_planned_mission_ending_in_rtl_uploads_and_flies_home(autopilot):
+    """missions.path_to_mission writes RTL in MAV_FRAME_MISSION (as QGC does): accepted, then flown."""
+    frame = missions.LocalFrame(HOME_LAT, HOME_LON, HOME_ALT)
+    mission = missions.path_to_mission(
+        [(0.0, 0.0), (40.0, 30.0), (80.0, 0.0)], frame, cruise_altitude_m=20.0, takeoff=True,
+        final_action="rtl", home=missions.Waypoint(HOME_LAT, HOME_LON, HOME_ALT),
+    )  # fmt: skip
+    items = missions.mission_to_items(mission, autopilot=autopilot)
+    assert items[-1].command == Command.NAV_RETURN_TO_LAUNCH and items[-1].frame == Frame.MISSION
+    ardupilot = autopilot == "ardupilot"
+
+    async def scenario():
+        async with mavsdk_session(autopilot=autopilot, speedup=SPEEDUP) as session:
+            vehicle = session.vehicle
+            await session.mission_raw.upload_mission(to_mavsdk(items))
+            stored = [(it.command, it.frame) for it in vehicle.mission]
+            assert stored == [(it.command, it.frame) for it in items]
+            await session.plugin(ActionAsync).arm()
+            await session.mission_raw.start_mission()
+            await vehicle.wait_until(lambda v: v.mode == "RTL", timeout_s=20)
+            await vehicle.wait_until(lambda v: not v.armed, timeout_s=20)
+            far_lat, far_lon = frame.to_global(80.0, 0.0)
+            targets = [(far_lat, far_lon, HOME_ALT + 20.0), (HOME_LAT, HOME_LON, HOME_ALT)]
+            assert passes_in_order(vehicle.track, targets), "the last waypoint, then home"
+            assert vehicle.mission_finished
+            assert vehicle.mode == ("HOLD" if ardupilot else "LAND")
 
     run(scenario())

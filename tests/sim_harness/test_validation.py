@@ -34,6 +34,27 @@ def test_mission_item_checks(change, result):
     assert item_result(replace(WAYPOINT, **change), MissionType.MISSION) == result
 
 
+@pytest.mark.parametrize(
+    ("change", "result"),
+    [
+        # RTL uses no position: QGC and missions.path_to_mission write it in MAV_FRAME_MISSION.
+        ({"command": Command.NAV_RETURN_TO_LAUNCH, "x": 0, "y": 0, "z": 0.0}, MissionResult.ACCEPTED),
+        ({"command": Command.NAV_RETURN_TO_LAUNCH}, MissionResult.ACCEPTED),
+        ({"command": Command.NAV_DELAY, "x": 0, "y": 0}, MissionResult.ACCEPTED),
+        # LAND at lat/lon 0, 0 lands "here" and ignores the altitude.
+        ({"command": Command.NAV_LAND, "x": 0, "y": 0}, MissionResult.ACCEPTED),
+        # Items that use a position or an altitude still need a global frame.
+        ({"command": Command.NAV_LAND}, MissionResult.UNSUPPORTED_FRAME),
+        ({"command": Command.NAV_WAYPOINT, "x": 0, "y": 0}, MissionResult.UNSUPPORTED_FRAME),
+        ({"command": Command.NAV_TAKEOFF, "x": 0, "y": 0}, MissionResult.UNSUPPORTED_FRAME),
+        ({"command": Command.NAV_LOITER_UNLIM, "x": 0, "y": 0}, MissionResult.UNSUPPORTED_FRAME),
+    ],
+)
+def test_mission_frame_is_accepted_only_where_no_position_is_used(change, result):
+    item_in_mission_frame = replace(WAYPOINT, frame=Frame.MISSION, **change)
+    assert item_result(item_in_mission_frame, MissionType.MISSION) == result
+
+
 def test_fence_item_checks():
     vertex = fence_items()[0]
     assert item_result(vertex, MissionType.FENCE) == MissionResult.ACCEPTED
