@@ -26,6 +26,7 @@ from sim_harness.vehicle import SimVehicle
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_BAD_INPUT = 7
+EXIT_TRACK = 8
 
 EPILOG = f"""\
 defaults: home {DEFAULT_HOME[0]},{DEFAULT_HOME[1]},{DEFAULT_HOME[2]} (PX4 SITL's Zurich airfield), or
@@ -33,7 +34,8 @@ defaults: home {DEFAULT_HOME[0]},{DEFAULT_HOME[1]},{DEFAULT_HOME[2]} (PX4 SITL's
   and GCS ports); bound on 127.0.0.1 with an ephemeral port (printed on start). The vehicle sends its
   streams to every --out and answers whoever talks to it. Stop with Ctrl-C or SIGTERM.
 
-exit codes: 0 ok (stopped or --duration elapsed), 2 usage error, 7 bad --plan file.
+exit codes: 0 ok (stopped or --duration elapsed), 2 usage error, 7 bad --plan file,
+  8 the --track file cannot be written (checked on start, before the vehicle runs).
 """
 
 
@@ -141,6 +143,38 @@ def _config(args: argparse.Namespace) -> VehicleConfig:
     )
 
 
+class TrackFileError(OSError):
+    """The --track file cannot be written; str() is the one line to show."""
+
+
+def _os_reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def check_track_path(path: Path) -> None:
+    """Fail now, not after the whole session, when `path` cannot be written (TrackFileError).
+
+    Opens it for appending (so an existing file is untouched) and removes it again if it did not exist.
+    """
+    existed = path.exists()
+    try:
+        with path.open("a", encoding="utf-8"):
+            pass
+    except OSError as exc:
+        raise TrackFileError(f"--track {path}: cannot write: {_os_reason(exc)}") from None
+    if not existed:
+        with contextlib.suppress(OSError):
+            path.unlink()
+
+
+def write_track(path: Path, text: str) -> None:
+    """Write the track file; a failure is a TrackFileError with one line that names the file."""
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise TrackFileError(f"--track {path}: cannot write the track: {_os_reason(exc)}") from None
+
+
 async def serve(
     config: VehicleConfig, *, duration_s: float | None = None, track_path: Path | None = None
 ) -> int:
@@ -162,12 +196,10 @@ async def serve(
     finally:
         for signum in signals:
             loop.remove_signal_handler(signum)
+    print(f"sim-harness: stopped; {len(track)} track points, {breaches.count} fence breaches", flush=True)
     if track_path is not None:
         properties = {"autopilot": str(config.autopilot), "vehicle_type": str(config.vehicle_type)}
-        track_path.write_text(
-            dumps_track(track, breaches=breaches.details, properties=properties), encoding="utf-8"
-        )
-    print(f"sim-harness: stopped; {len(track)} track points, {breaches.count} fence breaches", flush=True)
+        write_track(track_path, dumps_track(track, breaches=breaches.details, properties=properties))
     return EXIT_OK
 
 
@@ -197,7 +229,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"sim-harness: {exc}".splitlines()[0], file=sys.stderr)
         return EXIT_BAD_INPUT if args.plan is not None else EXIT_USAGE
     try:
+        if args.track is not None:
+            check_track_path(args.track)
         return asyncio.run(serve(config, duration_s=args.duration, track_path=args.track))
+    except TrackFileError as exc:
+        print(f"sim-harness: {exc}", file=sys.stderr)
+        return EXIT_TRACK
     except OSError as exc:
         print(f"sim-harness: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -15,7 +15,7 @@ os.environ["MAVLINK20"] = "1"
 
 from pymavlink import mavutil
 
-from sim_harness.cli import main
+from sim_harness.cli import EXIT_TRACK, check_track_path, main
 from tests.sim_harness.scenes import free_udp_port
 
 
@@ -91,3 +91,34 @@ def test_bad_arguments_give_one_line_and_an_exit_code(capsys, argv, code, messag
     err = capsys.readouterr().err
     assert message in err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("where", ["no/such/dir/t.geojson", "."], ids=["missing-dir", "a-directory"])
+def test_unwritable_track_fails_at_start_with_one_line_and_exit_8(tmp_path, capsys, where):
+    track = tmp_path / where
+    # --duration 30: the check must come before the session, or this test would take 30 s
+    assert main(["--track", str(track), "--duration", "30", "--out", "127.0.0.1:9"]) == EXIT_TRACK
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"sim-harness: --track {track}: cannot write")
+    assert "Errno" not in err and "Traceback" not in err
+
+
+def test_the_start_check_leaves_no_file_behind_and_keeps_an_existing_one(tmp_path):
+    check_track_path(tmp_path / "new.geojson")
+    assert not (tmp_path / "new.geojson").exists()
+    (tmp_path / "old.geojson").write_text("kept")
+    check_track_path(tmp_path / "old.geojson")
+    assert (tmp_path / "old.geojson").read_text() == "kept"
+
+
+def test_a_late_track_write_failure_is_one_line_and_exit_8(tmp_path):
+    folder = tmp_path / "gone"
+    folder.mkdir()
+    track = folder / "t.geojson"
+    with harness("--track", str(track), "--duration", "3") as (process, _link):
+        assert process.stdout.readline().startswith("sim-harness: ")  # running
+        folder.rmdir()  # the folder goes away while the vehicle runs
+        _out, err = process.communicate(timeout=20)
+    assert process.returncode == EXIT_TRACK
+    assert err.count("\n") == 1 and err.startswith(f"sim-harness: --track {track}: cannot write the track")
+    assert "Errno" not in err and "Traceback" not in err
