@@ -148,6 +148,19 @@ def _classify(call: str, exc: MissionRawError) -> Exception:
     return VehicleRejected(call, result)
 
 
+async def _poll_autopilot(mavsdk: Mavsdk, timeout_s: float) -> System | None:
+    """The first system with an autopilot, polled: mavsdk 4.1's `first_autopilot()` can run its result
+    callback while `destroy()` removes the connections (a segfault when no vehicle answered in time)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        for system in await mavsdk.get_systems():
+            if await system.has_autopilot():
+                return system
+        if time.monotonic() >= deadline:
+            return None
+        await asyncio.sleep(0.05)
+
+
 class MavsdkUploader:
     """mavsdk 4 (`mavsdk.asyncio`) as companion computer: connect, find the autopilot, move MissionRaw lists.
 
@@ -196,7 +209,7 @@ class MavsdkUploader:
     async def wait_connected(self, timeout_s: float) -> None:
         """Wait for the first autopilot (and, after a loss, for it to be connected again)."""
         if self._system is None:
-            system = await self._mavsdk.first_autopilot(timeout_s)
+            system = await _poll_autopilot(self._mavsdk, timeout_s)
             if system is None:
                 raise ConnectionTimeout(self.url, f"no autopilot heartbeat within {timeout_s:g} s")
             self._system = system
