@@ -10,6 +10,9 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from shapely.geometry import Point, box
+from shapely.ops import nearest_points, unary_union
+
 import missions
 import planner
 from companion.checks import check_path, leg_violation, minimum_clearance
@@ -32,6 +35,12 @@ _POSITIONAL = {
     31,  # NAV_LOITER_TO_ALT
 }
 _DO_JUMP = 177
+NUDGE_MAX_M = 1.0
+"""How far a leg end that the independent check passes may be moved out of the planner's (more
+conservative) inflated zones to plan from it: a few centimetres in practice, as for the companion's own
+detour points (vertices of the planner's inflation, rounded to 1e-7 degree) after a fence change."""
+_NUDGE_FACTOR, _NUDGE_SLACK_M = 1.02, 0.1
+"""Clearance a nudged point keeps: above the planner's circumscribing factor (about 1.011) and rounding."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,6 +170,71 @@ def item_target(item: MissionItemRecord, *, home: LatLon, autopilot: str) -> Lat
     return None
 
 
+def nudge_free(point_m: tuple[float, float], fence_m: object, margin_m: float) -> tuple[float, float] | None:
+    """The nearest point within `NUDGE_MAX_M` of `point_m` that keeps clear of the planner's inflated
+    zones and deflated fence, or None when there is none; `point_m` itself when it already is."""
+    clearance = margin_m * _NUDGE_FACTOR + _NUDGE_SLACK_M
+    here = Point(point_m)
+    reach = clearance + NUDGE_MAX_M
+    free = (
+        fence_m.inclusion.buffer(-clearance, quad_segs=16)
+        if fence_m.inclusion is not None
+        else box(
+            point_m[0] - 2 * reach, point_m[1] - 2 * reach, point_m[0] + 2 * reach, point_m[1] + 2 * reach
+        )
+    )
+    near = [
+        zone.buffer(clearance, quad_segs=16) for zone in fence_m.exclusions if zone.distance(here) < reach
+    ]
+    if near:
+        free = free.difference(unary_union(near))
+    if free.is_empty:
+        return None
+    if free.contains(here):
+        return point_m
+    moved = nearest_points(free.buffer(-0.01), here)[0]
+    if moved.is_empty or moved.distance(here) > NUDGE_MAX_M:
+        return None
+    return (float(moved.x), float(moved.y))
+
+
+def detour_between(
+    space: planner.ConfigurationSpace,
+    a: tuple[float, float],
+    b: tuple[float, float],
+    *,
+    fence_m: object,
+    margin_m: float,
+    method: str,
+) -> list[tuple[float, float]]:
+    """The points to fly between a and b (both excluded) on the shortest clear path.
+
+    When the planner refuses an end that the independent check passes (it sits between the true margin
+    and the planner's conservative inflation, e.g. a detour point of an earlier repair), the end is
+    nudged out by a short extra leg and the plan starts or ends there.
+    """
+    try:
+        plan, _ms = search(space, a, b, method)
+        return [(float(e), float(n)) for e, n in plan.waypoints[1:-1]]
+    except NoPath as refused:
+        ends = []
+        for end in (a, b):
+            moved = (
+                nudge_free(end, fence_m, margin_m)
+                if leg_violation(end, end, fence_m, margin_m) is None
+                else None
+            )
+            ends.append(end if moved is None else moved)
+        if ends == [a, b]:
+            raise
+        try:
+            plan, _ms = search(space, ends[0], ends[1], method)
+        except NoPath:
+            raise refused from None
+        inner = [(float(e), float(n)) for e, n in plan.waypoints[1:-1]]
+        return [*([ends[0]] if ends[0] != a else []), *inner, *([ends[1]] if ends[1] != b else [])]
+
+
 @dataclass(frozen=True, slots=True)
 class Repair:
     """The repaired list and which original items got a detour inserted before them."""
@@ -199,12 +273,12 @@ def repair_items(
             a, b = frame.to_local(*previous), frame.to_local(*target)
             if leg_violation(a, b, fence_m, margin_m) is not None:
                 try:
-                    detour, _ms = search(space, a, b, method)
+                    detour = detour_between(space, a, b, fence_m=fence_m, margin_m=margin_m, method=method)
                 except NoPath as exc:
                     raise NoPath(f"mission item {item.seq}: {exc.reason}") from exc
                 descends = item.command in (Command.NAV_LAND, Command.NAV_RETURN_TO_LAUNCH)
                 template = previous_item if descends and previous_item else item
-                for east, north in detour.waypoints[1:-1]:
+                for east, north in detour:
                     out.append(_detour_item(template, *frame.to_global(east, north)))
                     route_m.append((east, north))
                 repaired.append(item.seq)

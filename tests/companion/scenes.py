@@ -7,8 +7,9 @@ mission read back from the vehicle can be checked leg by leg without the compani
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
+import numpy as np
 from shapely.geometry import LineString, Point, Polygon
 
 import missions
@@ -109,3 +110,37 @@ def flown_points(items, autopilot: str) -> list[tuple[float, float]]:
         elif (item.x, item.y) != (0, 0) and item.command < 100:
             points.append(FRAME.to_local(item.x / 1e7, item.y / 1e7))
     return points
+
+
+# A circle on the straight line home -> (500, 0): a repair's detour hugs its inflation (the detour points
+# end up a few millimetres inside the planner's conservative inflation once rounded to 1e-7 degree).
+WIDE = Scene(
+    name="wide",
+    inclusion_m=((-100, -150), (650, -150), (650, 250), (-100, 250)),
+    polygons_m=(),
+    circles_m=((250, 0, 38.0),),
+)
+WIDE_GOAL_M = (500, 0)
+
+
+def square_on_last_leg(scene: Scene, items, side: float = 20.0, autopilot: str = "px4") -> Scene:
+    """`scene` with a square zone dropped on the middle of the last leg of `items` (a fence change)."""
+    (ax, ay), (bx, by) = flown_points(items, autopilot)[-2:]
+    cx, cy, h = (ax + bx) / 2, (ay + by) / 2, side / 2
+    square = ((cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h))
+    return replace(scene, name=f"{scene.name}+square", polygons_m=(*scene.polygons_m, square))
+
+
+def as_stored(fence: missions.Fence) -> missions.Fence:
+    """`fence` as a vehicle holds it: 1e-7 degree vertices and float32 radii, as MAVLink carries them."""
+    items = missions.fence_to_items(fence)
+    return missions.items_to_fence([replace(i, param1=float(np.float32(i.param1))) for i in items])
+
+
+def straight_mission(autopilot: str) -> list:
+    """Takeoff at home, then straight to WIDE's goal: through WIDE's circle."""
+    home = missions.Waypoint(*HOME, frame="amsl")
+    mission = missions.path_to_mission(
+        [(0, 0), WIDE_GOAL_M], FRAME, cruise_altitude_m=30, takeoff=True, home=home
+    )
+    return missions.mission_to_items(mission, autopilot=autopilot)

@@ -19,7 +19,17 @@ from companion.cli import main
 from companion.uploader import from_mavsdk
 from missions.records import Command, MissionItemRecord, MissionResult
 from tests.companion.conftest import free_udp_port, gcs_download
-from tests.companion.scenes import BLOCKED_GOAL_M, CONCAVE, GOAL_M, HOME, flown_points, to_global
+from tests.companion.scenes import (
+    BLOCKED_GOAL_M,
+    CONCAVE,
+    GOAL_M,
+    HOME,
+    WIDE,
+    flown_points,
+    square_on_last_leg,
+    straight_mission,
+    to_global,
+)
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -252,3 +262,21 @@ def test_link_lost_for_good_mid_upload_exits_4(start_vehicle, capsys):
     assert out == "" and "Traceback" not in err
     assert len([line for line in err.splitlines() if line.startswith("companion: error:")]) == 1
     assert vehicle.vehicle.mission == ()  # the half transfer never replaced the (empty) mission
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_repair_again_after_a_fence_change_on_a_repaired_mission(start_vehicle, capsys, autopilot):
+    vehicle = start_vehicle(autopilot, plan=WIDE.plan)
+    vehicle.call(vehicle.vehicle.set_mission, straight_mission(autopilot))
+    link = _link(vehicle.address[1], "connect")
+    code, _out, err = _run(["repair", *link], capsys)
+    assert code == 0, err
+    repaired = list(vehicle.vehicle.mission)
+    assert WIDE.leg_problems(flown_points(repaired, autopilot), MARGIN) == []
+    changed = square_on_last_leg(WIDE, repaired, autopilot=autopilot)
+    vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(changed.fence))
+    code, out, err = _run(["repair", "--json", *link], capsys)
+    assert code == 0, err
+    assert json.loads(out)["uploaded"] is True
+    again = [from_mavsdk(i) for i in gcs_download(vehicle.address[1])]
+    assert changed.leg_problems(flown_points(again, autopilot), MARGIN) == []

@@ -5,12 +5,32 @@ from __future__ import annotations
 from dataclasses import replace
 
 import pytest
+from shapely.geometry import Point
 
 import missions
 from companion.errors import NoPath, UsageError
-from companion.planning import configuration_space, local_fence, plan_route, repair_items
+from companion.planning import (
+    NUDGE_MAX_M,
+    configuration_space,
+    local_fence,
+    nudge_free,
+    plan_route,
+    repair_items,
+)
 from missions.records import Command, MissionItemRecord, deg_to_e7
-from tests.companion.scenes import CONCAVE, FRAME, GOAL_M, HOME, clean_mission, flown_points, to_global
+from tests.companion.scenes import (
+    CONCAVE,
+    FRAME,
+    GOAL_M,
+    HOME,
+    WIDE,
+    WIDE_GOAL_M,
+    as_stored,
+    clean_mission,
+    flown_points,
+    square_on_last_leg,
+    to_global,
+)
 
 MARGIN = 5.0
 HOME_LL = HOME[:2]
@@ -90,3 +110,34 @@ def test_plan_route_refuses_a_negative_margin_and_an_unknown_method():
         plan_route(CONCAVE.fence, FRAME, HOME_LL, to_global(*GOAL_M), home=home, margin_m=-1)
     with pytest.raises(UsageError, match="vg, esovg, iesovg"):
         plan_route(CONCAVE.fence, FRAME, HOME_LL, to_global(*GOAL_M), home=home, method="dijkstra")
+
+
+def _wide_repair(scene, items):
+    fence_m = local_fence(as_stored(scene.fence), FRAME, source="test")
+    return repair_items(items, frame=FRAME, fence_m=fence_m, space=configuration_space(fence_m, MARGIN,
+                        source="test"), start=HOME_LL, home=HOME_LL, margin_m=MARGIN)  # fmt: skip
+
+
+def test_repair_again_after_a_fence_change_replans_from_its_own_detour_points():
+    items = [_waypoint(0, 0, 0, Command.NAV_TAKEOFF), _waypoint(1, *WIDE_GOAL_M)]
+    first = _wide_repair(WIDE, items)
+    assert first.inserted > 0 and WIDE.leg_problems(flown_points(first.items, "px4"), MARGIN) == []
+    changed = square_on_last_leg(WIDE, first.items)
+    assert changed.leg_problems(flown_points(first.items, "px4"), MARGIN) != []
+    second = _wide_repair(changed, list(first.items))
+    assert second.inserted > 0
+    assert changed.leg_problems(flown_points(second.items, "px4"), MARGIN) == []
+    kept = {(i.command, i.x, i.y) for i in second.items}
+    assert all((i.command, i.x, i.y) in kept for i in first.items)
+    third = _wide_repair(changed, list(second.items))  # stable: nothing more to do
+    assert third.inserted == 0
+
+
+def test_nudge_moves_a_point_between_the_true_margin_and_the_planners_inflation():
+    fence_m = local_fence(WIDE.fence, FRAME, source="test")
+    point = (250.0, 38.0 + MARGIN + 0.01)  # clear by the margin, inside the planner's inflated zone
+    moved = nudge_free(point, fence_m, MARGIN)
+    assert moved is not None and moved != point
+    assert Point(moved).distance(Point(point)) < NUDGE_MAX_M
+    assert nudge_free((250.0, 30.0), fence_m, MARGIN) is None  # deep inside: never "nudged" out
+    assert nudge_free((0.0, 0.0), fence_m, MARGIN) == (0.0, 0.0)

@@ -18,7 +18,17 @@ from companion.service import run_service
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
 from companion.workflow import PlanOptions
-from tests.companion.scenes import CONCAVE, FRAME, HOME, Scene, clean_mission, flown_points
+from tests.companion.scenes import (
+    CONCAVE,
+    FRAME,
+    HOME,
+    WIDE,
+    Scene,
+    clean_mission,
+    flown_points,
+    square_on_last_leg,
+    straight_mission,
+)
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -133,3 +143,22 @@ def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     assert "fence changed" in err and "stopped" in err
     assert "Traceback" not in err
     assert '"uploads": 1' in out
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_run_repairs_its_own_repair_after_a_second_fence_change(start_vehicle, autopilot):
+    vehicle = start_vehicle(autopilot, plan=WIDE.plan)
+    vehicle.call(vehicle.vehicle.set_mission, straight_mission(autopilot))
+    log: list[str] = []
+
+    async def script():
+        await _until(lambda: _repaired(vehicle, WIDE, autopilot), log)
+        changed = square_on_last_leg(WIDE, list(vehicle.vehicle.mission), autopilot=autopilot)
+        await asyncio.sleep(0.5)
+        vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(changed.fence))
+        await _until(lambda: _repaired(vehicle, changed, autopilot), log)
+        await asyncio.sleep(1.0)
+        return changed
+
+    counts, _changed = asyncio.run(_serve(vehicle.address[1], log, 0.5, script))
+    assert counts["uploads"] == 2 and counts["errors"] == 0, log
