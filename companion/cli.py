@@ -10,7 +10,7 @@ import sys
 from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 
-from companion import workflow
+from companion import console, workflow
 from companion.errors import (
     EXIT_CONNECTION,
     EXIT_INPUT,
@@ -182,7 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _log(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
+    console.err(line)  # a closed stderr drops progress lines; it never aborts an upload
 
 
 def _plan_options(args: argparse.Namespace) -> workflow.PlanOptions:
@@ -291,7 +291,7 @@ def _print_summary(command: str, summary: dict) -> None:
         ]
     else:
         lines = [", ".join(f"{key} {value}" for key, value in summary.items())]
-    print("\n".join(lines))
+    console.out("\n".join(lines))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -302,18 +302,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help / --version
             return int(exc.code or 0)
+        except BrokenPipeError:  # --help into a closed pipe
+            console.silence(sys.stdout)
+            return EXIT_OK
         if args.command is None:
-            parser.print_help()
+            console.out(parser.format_help().rstrip("\n"))
             return EXIT_USAGE
         summary = _dispatch(args)
     except CompanionError as exc:
-        print(f"companion: error: {exc}", file=sys.stderr)
+        console.err(f"companion: error: {exc}")
         return exc.exit_code
     except KeyboardInterrupt:
-        print("companion: interrupted", file=sys.stderr)
+        console.err("companion: interrupted")
         return 130
     if getattr(args, "json", False):
-        print(json.dumps(summary))
+        console.out(json.dumps(summary))  # a closed stdout: the work is done, exit with its code quietly
     else:
         _print_summary(args.command, summary)
     return EXIT_OK

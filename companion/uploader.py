@@ -12,7 +12,6 @@ import functools
 import logging
 import math
 import struct
-import sys
 import time
 from collections.abc import Awaitable, Callable, Sequence
 from typing import Protocol
@@ -29,6 +28,7 @@ from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 from mavsdk.logging import LogLevel, log_subscribe
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRawError, MissionRawResult
 
+from companion import console
 from companion.errors import (
     ConnectionTimeout,
     LocalProtocolError,
@@ -69,7 +69,7 @@ def _route_mavsdk_logs_once() -> None:
 
 
 def _stderr(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
+    console.err(line)
 
 
 class TransferLost(VehicleProtocolError):
