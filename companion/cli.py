@@ -260,8 +260,12 @@ def _check_files(args: argparse.Namespace) -> None:
         workflow.check_outputs(args.out)
     elif args.command == "repair":
         workflow.check_outputs(args.out, workflow.DOCUMENT_SUFFIXES)
-    elif args.command in ("fence", "mission"):
+    elif args.command in ("fence", "mission") and args.action == "download":
         workflow.check_outputs([args.file], workflow.DOCUMENT_SUFFIXES)
+    elif args.command in ("fence", "mission"):  # upload: read it before connecting
+        workflow.check_input(args.file, workflow.DOCUMENT_SUFFIXES)
+    elif args.command == "demo":
+        workflow.check_directory(Path(args.out_dir))
 
 
 def _dispatch(args: argparse.Namespace) -> dict:

@@ -20,7 +20,15 @@ from companion.errors import EXIT_VERIFICATION, CompanionError
 from companion.planning import configuration_space, plan_route
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
-from companion.workflow import PlanOptions, load_scenario, read_context, route_summary
+from companion.workflow import (
+    PlanOptions,
+    check_directory,
+    load_scenario,
+    read_context,
+    route_summary,
+    save,
+    write_file,
+)
 from missions.records import MissionType
 
 Log = Callable[[str], None]
@@ -78,6 +86,7 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
     Raises `FlightCheckFailed` when the flight is not clean or IESOVG's length differs from VG's.
     """
     began = time.perf_counter()
+    check_directory(out_dir)  # before the flight, not after it
     async with sim_harness.SimVehicle(vehicle_config(scenario)) as sim:
         host, port = sim.address
         options = LinkOptions(connect=parse_url(f"udpout://{host}:{port}"), timeout_s=10.0)
@@ -117,11 +126,8 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
             track = sim.track
         breaches = sim_breaches.count
         own = track_breaches(track, context.fence_m, context.frame)
-    out_dir.mkdir(parents=True, exist_ok=True)
     plan_path, svg_path = out_dir / "demo.plan", out_dir / "demo.svg"
-    missions.save_document(
-        str(plan_path), missions.PlanDocument(mission=route.mission, fence=context.fence, rally=())
-    )
+    save(str(plan_path), missions.PlanDocument(mission=route.mission, fence=context.fence, rally=()))
     svg = missions.render_svg(
         fence=route.local_fence,
         path_m=route.path_m,
@@ -130,7 +136,7 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
         margin_m=route.margin_m,
         title=f"{scenario.name}: IESOVG {route.plan.length:.0f} m",
     )
-    svg_path.write_text(svg, encoding="utf-8")
+    write_file(str(svg_path), lambda: svg_path.write_text(svg, encoding="utf-8"))
     vg = routes["vg"]
     summary = {
         **route_summary(route, uploaded=True, verified=True, items=len(items)),

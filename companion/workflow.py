@@ -5,6 +5,7 @@ Each returns a summary dict (the `--json` object); the CLI only parses arguments
 
 from __future__ import annotations
 
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,10 +45,62 @@ class PlanOptions:
 
 
 def check_outputs(paths: Sequence[str], suffixes: Sequence[str] = OUTPUT_SUFFIXES) -> None:
-    """`UsageError` for an output whose extension we cannot write (before any work is done)."""
+    """Before any work is done: `UsageError` for an extension we cannot write, `InputError` for a path
+    whose directory is missing or not writable."""
     for path in paths:
         if Path(path).suffix.lower() not in suffixes:
             raise UsageError(f"cannot write {path!r}: the extension must be one of {', '.join(suffixes)}")
+        check_writable(Path(path))
+
+
+def check_input(path: str, suffixes: Sequence[str]) -> missions.PlanDocument:
+    """`UsageError` for an extension we cannot read, `InputError` for a file we cannot load."""
+    if Path(path).suffix.lower() not in suffixes:
+        raise UsageError(f"cannot read {path!r}: the extension must be one of {', '.join(suffixes)}")
+    return load_document(path)
+
+
+def _probe(directory: Path, what: str) -> None:
+    """`InputError` unless a file can really be created in `directory` (os.access lies for root, /proc)."""
+    if not directory.is_dir():
+        raise InputError(what, f"cannot write: {directory} is not a directory" if directory.exists()
+                         else f"cannot write: the directory {directory} does not exist")  # fmt: skip
+    try:
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as exc:
+        raise InputError(what, f"cannot write in {directory}: {exc.strerror or exc}") from exc
+
+
+def check_writable(path: Path) -> None:
+    """`InputError` naming `path` when the file cannot be written (checked by creating a scratch file)."""
+    if path.is_dir():
+        raise InputError(str(path), "cannot write: it is a directory")
+    _probe(path.parent if str(path.parent) else Path("."), str(path))
+
+
+def check_directory(path: Path) -> None:
+    """`InputError` unless `path` is, or can be made as, a directory we can write in (created here)."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(str(path), f"cannot create the directory: {exc.strerror or exc}") from exc
+    _probe(path, str(path))
+
+
+def save(path: str, doc: missions.PlanDocument) -> None:
+    """`missions.save_document`, a failure (unwritable, unknown extension) as `InputError` naming the file."""
+    write_file(path, lambda: missions.save_document(path, doc))
+
+
+def write_file(path: str, write: Callable[[], object]) -> None:
+    """Run `write`; OSError and missions errors become one `InputError` naming `path`."""
+    try:
+        write()
+    except OSError as exc:
+        raise InputError(path, f"cannot write: {exc.strerror or exc}") from exc
+    except missions.MissionsError as exc:
+        raise InputError(path, f"cannot write: {str(exc).removeprefix(f'{path}: ')}") from exc
 
 
 def _read(path: str, load: Callable[[str], object]) -> object:
@@ -107,9 +160,9 @@ def write_outputs(
                 margin_m=route.margin_m,
                 title=title,
             )
-            Path(path).write_text(svg, encoding="utf-8")
+            write_file(path, lambda: Path(path).write_text(svg, encoding="utf-8"))  # noqa: B023 (called here)
         else:
-            missions.save_document(path, missions.PlanDocument(mission=route.mission, fence=fence, rally=()))
+            save(path, missions.PlanDocument(mission=route.mission, fence=fence, rally=()))
         log(f"wrote {path}")
     return list(paths)
 
@@ -294,7 +347,7 @@ async def repair_live(vehicle: VehicleSession, *, options: PlanOptions, dry_run:
         )
         for path in options.outputs:
             mission = missions.items_to_mission(list(repair.items), autopilot=vehicle.autopilot)
-            missions.save_document(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
+            save(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
     return summary
 
 
@@ -308,7 +361,7 @@ async def download_live(vehicle: VehicleSession, what: str, path: str) -> dict:
         items = await vehicle.download(MissionType.MISSION)
         mission = missions.items_to_mission(items, autopilot=vehicle.autopilot)
         doc = missions.PlanDocument(mission=mission, fence=missions.Fence(), rally=())
-    missions.save_document(path, doc)
+    save(path, doc)
     vehicle.log(f"wrote {len(items)} {what} items to {path}")
     return {"items": len(items), "file": path}
 

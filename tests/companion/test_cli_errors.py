@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+import missions
 from companion.cli import main
-from companion.errors import EXIT_CONNECTION, EXIT_USAGE
+from companion.errors import EXIT_CONNECTION, EXIT_INPUT, EXIT_USAGE
 from tests.companion.conftest import free_udp_port
 
 pytestmark = pytest.mark.timeout(60)
@@ -65,3 +66,38 @@ def test_help_lists_exit_codes(capsys):
     for code in ("2  usage", "3  no collision-free path", "4  no vehicle", "5  the vehicle rejected",
                  "6  read-back verification failed", "7  bad input file"):  # fmt: skip
         assert code in out
+
+
+DEMO = str(missions.example_path("demo.yaml"))
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", DEMO, "-o", "{missing}/x.plan"],
+        ["plan", DEMO, "-o", "{missing}/x.svg"],
+        ["plan", DEMO, "-o", "{missing}/x.waypoints"],
+        ["plan", DEMO, "-o", "{tmp}/d.plan"],  # a directory, not a file
+        ["demo", "--out-dir", "/proc/companion-demo"],  # refused before anything flies
+        ["demo", "--out-dir", "{file}"],
+        ["route", "--to", "47.4,8.5", "-o", "{missing}/r.plan", "--connect", "udpin://127.0.0.1:{port}"],
+        ["fence", "download", "{missing}/f.plan", "--connect", "udpin://127.0.0.1:{port}"],
+    ],
+)
+def test_unwritable_output_exits_7_before_any_work(argv, tmp_path, capsys):
+    afile = tmp_path / "a.txt"
+    afile.write_text("x")
+    (tmp_path / "d.plan").mkdir()
+    names = {"missing": str(tmp_path / "no" / "such"), "tmp": str(tmp_path), "file": str(afile),
+             "port": free_udp_port()}  # fmt: skip
+    assert main([a.format(**names) for a in argv]) == EXIT_INPUT
+    assert "cannot" in _one_line_error(capsys)
+
+
+def test_mission_upload_of_an_unreadable_file_says_read_not_write(capsys):
+    port = free_udp_port()
+    assert main(["mission", "upload", "x.yaml", "--connect", f"udpin://127.0.0.1:{port}"]) == EXIT_USAGE
+    line = _one_line_error(capsys)
+    assert "cannot read 'x.yaml'" in line and "write" not in line
+    assert main(["mission", "upload", "/nonexistent/x.plan", "--connect", f"udpin://127.0.0.1:{port}"]) == 7
+    assert "/nonexistent/x.plan" in _one_line_error(capsys)
