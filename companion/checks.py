@@ -14,6 +14,9 @@ from shapely.geometry.base import BaseGeometry
 
 from companion.errors import UnsafeLeg
 
+TOUCH_M = 1e-6
+"""A leg may touch a zone (at margin 0 the shortest path grazes it): it crosses only when it meets the zone
+shrunk by this much, which absorbs the floating-point noise of a path through a zone's vertices."""
 LEG_TOLERANCE_M = 0.05
 """Slack on the margin: the planner's polygonal inflation (chords of the rounded corners fall ~2 cm inside a
 5 m margin) plus the 1e-7 degree rounding of MISSION_ITEM_INT (~1 cm)."""
@@ -39,14 +42,14 @@ def leg_violation(
     need = margin_m - tolerance_m
     inclusion = fence.inclusion
     if inclusion is not None:
-        if not inclusion.covers(leg):
+        if not inclusion.covers(leg) and not inclusion.buffer(TOUCH_M, join_style="mitre").covers(leg):
             return ("the inclusion fence", "leaves")
         clearance = inclusion.boundary.distance(leg)
         if clearance < need:
             return ("the inclusion fence", f"comes within {clearance:.2f} m (margin {margin_m:g} m) of")
     for zone, label in zip(fence.exclusions, fence.labels, strict=True):
         clearance = zone.distance(leg)
-        if clearance <= 0.0:
+        if clearance <= 0.0 and leg.intersects(zone.buffer(-TOUCH_M, join_style="mitre")):
             return (label, "crosses")
         if clearance < need:
             return (label, f"comes within {clearance:.2f} m (margin {margin_m:g} m) of")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import missions
 from companion.checks import check_path
-from companion.errors import InputError, UsageError
+from companion.errors import InputError, UnsafeLeg, UsageError
 from companion.link import Position
 from companion.planning import (
     DEFAULT_MARGIN_M,
@@ -200,20 +200,23 @@ def plan_offline(
     start = scenario.start or (home.latitude_deg, home.longitude_deg)
     margin = scenario.margin_m if options.margin_m is None else options.margin_m
     extra = (*scenario.obstacles, *load_obstacles(options.obstacles))
-    route = plan_route(
-        scenario.fence,
-        frame,
-        start,
-        goal or scenario.goal,
-        home=home,
-        margin_m=margin,
-        method=options.method,
-        extra_obstacles=extra,
-        cruise_altitude_m=scenario.cruise_altitude_m,
-        takeoff=scenario.vehicle_type == "copter",
-        final_action=options.final_action,
-        source=scenario_path,
-    )
+    try:
+        route = plan_route(
+            scenario.fence,
+            frame,
+            start,
+            goal or scenario.goal,
+            home=home,
+            margin_m=margin,
+            method=options.method,
+            extra_obstacles=extra,
+            cruise_altitude_m=scenario.cruise_altitude_m,
+            takeoff=scenario.vehicle_type == "copter",
+            final_action=options.final_action,
+            source=scenario_path,
+        )
+    except UnsafeLeg as exc:  # nothing is uploaded offline: say what the check found
+        raise exc.saying("the planned route fails the independent check") from exc
     write_outputs(options.outputs, route, scenario.fence, title=scenario.name, log=log)
     items = len(missions.mission_to_items(route.mission, autopilot="px4"))
     return {

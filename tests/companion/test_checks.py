@@ -55,3 +55,16 @@ def test_margin_and_tolerance():
         leg_violation((0, 64.96), (80, 64.96), Fence(None, FENCE.exclusions[:1], FENCE.labels[:1]), 5.0)
         is None
     )
+
+
+def test_margin_zero_accepts_touching_but_not_crossing():
+    along_edge = [(10, 20), (20, 20), (60, 20), (70, 10)]  # along the square's bottom edge, then away
+    check_path(along_edge, FENCE, 0.0)
+    through_corner = [(10, 70), (20, 60), (60, 20), (70, 10)]  # the diagonal: through the interior
+    with pytest.raises(UnsafeLeg, match="crosses exclusion polygon 1"):
+        check_path(through_corner, FENCE, 0.0)
+    grazing = [(20 + 1e-7, 10), (20 + 1e-7, 70)]  # noise-level overlap of a vertex-to-vertex leg
+    check_path(grazing, FENCE, 0.0)
+    with pytest.raises(UnsafeLeg, match="crosses"):
+        check_path([(20.01, 10), (20.01, 70)], FENCE, 0.0)  # a centimetre inside: crossing
+    check_path([(0, 150), (0, 10)], FENCE, 0.0)  # along the inclusion fence's edge

@@ -71,3 +71,24 @@ def test_demo_flies_clean(tmp_path, capsys):
     assert summary["vg_length_m"] == pytest.approx(summary["length_m"], rel=1e-6)
     assert (tmp_path / "demo.plan").exists() and "<svg" in (tmp_path / "demo.svg").read_text()
     assert missions.load_document(str(tmp_path / "demo.plan")).mission is not None
+
+
+@pytest.mark.parametrize("name", ["demo.yaml", "many_zones.yaml", "cup_trap.yaml"])
+def test_plan_at_margin_zero_grazes_the_zones(name, capsys):
+    assert main(["plan", str(missions.example_path(name)), "--margin", "0", "--json"]) == 0, (
+        capsys.readouterr().err
+    )
+    assert json.loads(capsys.readouterr().out)["clearance_m"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_plan_failing_the_check_does_not_say_upload(monkeypatch, capsys):
+    import companion.planning
+    from companion.errors import UnsafeLeg
+
+    def unsafe(*_args, **_kwargs):
+        raise UnsafeLeg(1, "exclusion polygon 1", "crosses")
+
+    monkeypatch.setattr(companion.planning, "check_path", unsafe)
+    assert main(["plan", str(missions.example_path("demo.yaml"))]) == 3
+    err = capsys.readouterr().err
+    assert "upload" not in err and "leg 1 crosses exclusion polygon 1" in err
