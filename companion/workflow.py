@@ -124,6 +124,43 @@ def load_scenario(path: str) -> missions.Scenario:
     return _read(path, missions.load_scenario)
 
 
+def load_plan_input(path: str, goal: tuple[float, float] | None) -> missions.Scenario:
+    """`companion plan`'s input: a scenario, or a mission document (.plan, .waypoints, .geojson) that is not
+    one, e.g. a fence-only .plan with a planned home and `--to`, or a GeoJSON route `plan -o` wrote."""
+    try:
+        return load_scenario(path)
+    except InputError as refused:
+        if Path(path).suffix.lower() not in DOCUMENT_SUFFIXES:
+            raise
+        try:
+            doc = load_document(path)
+        except InputError:
+            raise refused from None
+        mission = doc.mission
+        home = mission.home if mission is not None else None
+        if home is None or (home.latitude_deg, home.longitude_deg) == (0.0, 0.0):
+            if goal is None:
+                raise
+            raise InputError(
+                path, "has no planned home to start from (and no mission with start and goal)"
+            ) from refused
+        positions = mission.positions()
+        route = len(positions) >= 2
+        if goal is None and not route:
+            raise
+        try:
+            return missions.Scenario(
+                home,
+                positions[0] if route else None,
+                goal or positions[-1],
+                doc.fence,
+                vehicle_type=doc.vehicle_type or missions.VehicleType.COPTER,
+                name=Path(path).stem,
+            )
+        except (missions.MissionsError, ValueError) as exc:
+            raise InputError(path, str(exc)) from exc
+
+
 def load_obstacles(paths: Sequence[str]) -> tuple:
     """Extra no-fly polygons from files (GeoJSON, YAML scenario, .plan): their exclusion zones."""
     polygons: list = []
@@ -194,7 +231,7 @@ def plan_offline(
 ) -> dict:
     """`companion plan`: scenario file -> route -> mission files."""
     check_outputs(options.outputs)
-    scenario = load_scenario(scenario_path)
+    scenario = load_plan_input(scenario_path, goal)
     home = scenario.home
     frame = missions.LocalFrame(home.latitude_deg, home.longitude_deg, home.altitude_m or 0.0)
     start = scenario.start or (home.latitude_deg, home.longitude_deg)

@@ -92,3 +92,30 @@ def test_plan_failing_the_check_does_not_say_upload(monkeypatch, capsys):
     assert main(["plan", str(missions.example_path("demo.yaml"))]) == 3
     err = capsys.readouterr().err
     assert "upload" not in err and "leg 1 crosses exclusion polygon 1" in err
+
+
+def test_plan_a_fence_only_plan_from_its_planned_home_with_to(tmp_path, capsys):
+    scenario = missions.load_scenario(str(missions.example_path("demo.yaml")))
+    home = scenario.home
+    fence_only = tmp_path / "fence.plan"
+    empty = missions.Mission((), home=missions.Waypoint(home.latitude_deg, home.longitude_deg,
+                                                        home.altitude_m, frame="amsl"))  # fmt: skip
+    missions.save_document(
+        str(fence_only), missions.PlanDocument(mission=empty, fence=scenario.fence, rally=())
+    )
+    goal = f"{scenario.goal[0]:.8f},{scenario.goal[1]:.8f}"
+    assert main(["plan", str(fence_only), "--to", goal, "--json"]) == 0, capsys.readouterr().err
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["waypoints"][0][:2] == pytest.approx([home.latitude_deg, home.longitude_deg], abs=1e-7)
+    assert summary["waypoints"][-1][:2] == pytest.approx(list(scenario.goal), abs=1e-7)
+    assert main(["plan", str(fence_only)]) == 7  # no goal anywhere: one line naming the file
+    assert str(fence_only) in capsys.readouterr().err
+
+
+def test_plan_reads_back_its_own_geojson(tmp_path, capsys):
+    out = tmp_path / "route.geojson"
+    assert main(["plan", str(missions.example_path("demo.yaml")), "-o", str(out), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert main(["plan", str(out), "--json"]) == 0, capsys.readouterr().err
+    again = json.loads(capsys.readouterr().out)
+    assert again["length_m"] == pytest.approx(first["length_m"], abs=0.05)
