@@ -284,7 +284,7 @@ def _print_summary(command: str, summary: dict) -> None:
         from companion.demo import summary_lines
 
         lines = summary_lines(summary)
-    elif "length_m" in summary:
+    elif "obstacles_used" in summary:
         lines = [
             f"{summary['method']}: {summary['length_m']:.1f} m, {len(summary['waypoints'])} waypoints, "
             f"{summary['obstacles_used']} of {summary['obstacles_total']} obstacles used, rho "
@@ -294,7 +294,8 @@ def _print_summary(command: str, summary: dict) -> None:
             f"{summary['items']} items; uploaded {summary['uploaded']}, verified {summary['verified']}",
         ]
     else:
-        lines = [", ".join(f"{key} {value}" for key, value in summary.items())]
+        shown = {k: v for k, v in summary.items() if k != "waypoints" and v is not None}
+        lines = [", ".join(f"{key} {value}" for key, value in shown.items())]
     console.out("\n".join(lines))
 
 
@@ -320,7 +321,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         console.err("companion: interrupted")
         return 130
     if getattr(args, "json", False):
-        console.out(json.dumps(summary))  # a closed stdout: the work is done, exit with its code quietly
+        console.out(
+            json.dumps(workflow.complete_summary(summary))
+        )  # a closed stdout: the work is done, exit with its code quietly
     else:
         _print_summary(args.command, summary)
     return EXIT_OK

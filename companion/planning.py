@@ -242,6 +242,8 @@ class Repair:
     items: tuple[MissionItemRecord, ...]
     repaired_before: tuple[int, ...]
     inserted: int
+    plan_ms: float = 0.0
+    """Time spent planning the detours."""
 
 
 def repair_items(
@@ -265,6 +267,7 @@ def repair_items(
     out: list[MissionItemRecord] = []
     new_seq: dict[int, int] = {}
     repaired: list[int] = []
+    plan_ms = 0.0
     previous, previous_item = start, None
     route_m = [frame.to_local(*start)]
     for item in items:
@@ -272,10 +275,12 @@ def repair_items(
         if target is not None:
             a, b = frame.to_local(*previous), frame.to_local(*target)
             if leg_violation(a, b, fence_m, margin_m) is not None:
+                began = time.perf_counter()
                 try:
                     detour = detour_between(space, a, b, fence_m=fence_m, margin_m=margin_m, method=method)
                 except NoPath as exc:
                     raise NoPath(f"mission item {item.seq}: {exc.reason}") from exc
+                plan_ms += (time.perf_counter() - began) * 1000.0
                 descends = item.command in (Command.NAV_LAND, Command.NAV_RETURN_TO_LAUNCH)
                 template = previous_item if descends and previous_item else item
                 for east, north in detour:
@@ -292,7 +297,7 @@ def repair_items(
     renumbered = [_renumber(i, seq, new_seq) for seq, i in enumerate(out)]
     if sum(1 for i in renumbered if i.current) != 1:  # a download may mark none (or several) current
         renumbered = [replace(i, current=int(i.seq == 0)) for i in renumbered]
-    return Repair(tuple(renumbered), tuple(repaired), len(out) - len(items))
+    return Repair(tuple(renumbered), tuple(repaired), len(out) - len(items), plan_ms)
 
 
 def _detour_item(template: MissionItemRecord, lat: float, lon: float) -> MissionItemRecord:

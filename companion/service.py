@@ -83,4 +83,5 @@ async def run_service(
             seen_fence = seen_mission = None
         last_total = vehicle.state.mission_total
     log("stopped")
-    return counts
+    done = counts["uploads"] > 0  # every upload is verified by reading it back, or the round fails
+    return {**counts, "method": options.method, "uploaded": done, "verified": done}

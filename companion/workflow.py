@@ -5,6 +5,8 @@ Each returns a summary dict (the `--json` object); the CLI only parses arguments
 
 from __future__ import annotations
 
+import itertools
+import math
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -27,6 +29,8 @@ from companion.planning import (
 from companion.session import VehicleSession
 from missions.records import MissionItemRecord, MissionType
 
+SUMMARY_KEYS = ("length_m", "waypoints", "method", "plan_ms", "uploaded", "verified")
+"""Issue 5: every --json object carries these (null where the command has no such thing)."""
 OUTPUT_SUFFIXES = (".plan", ".waypoints", ".geojson", ".svg")
 DOCUMENT_SUFFIXES = (".plan", ".waypoints", ".geojson")
 Log = Callable[[str], None]
@@ -202,6 +206,26 @@ def write_outputs(
             save(path, missions.PlanDocument(mission=route.mission, fence=fence, rally=()))
         log(f"wrote {path}")
     return list(paths)
+
+
+def complete_summary(summary: dict) -> dict:
+    """`summary` with every key of `SUMMARY_KEYS`, None for the ones the command did not fill."""
+    return {**dict.fromkeys(SUMMARY_KEYS), **summary}
+
+
+def mission_summary(
+    items: Sequence[MissionItemRecord], frame: missions.LocalFrame, start: Position, *, autopilot: str
+) -> dict:
+    """length_m and waypoints ([lat, lon, alt]) of what a mission flies from `start` (RTL: home)."""
+    home = (frame.latitude_deg, frame.longitude_deg)
+    points = [[start.latitude_deg, start.longitude_deg, start.relative_altitude_m]]
+    for item in items:
+        target = item_target(item, home=home, autopilot=autopilot)
+        if target is not None:
+            points.append([*target, float(item.z)])
+    local = [frame.to_local(lat, lon) for lat, lon, _alt in points]
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise(local))
+    return {"length_m": round(length, 3), "waypoints": points}
 
 
 def route_summary(route: RoutePlan, *, uploaded: bool, verified: bool, items: int) -> dict:
@@ -380,11 +404,14 @@ async def repair_live(vehicle: VehicleSession, *, options: PlanOptions, dry_run:
     current = await vehicle.download(MissionType.MISSION)
     repair, uploaded = await repair_and_upload(vehicle, ctx, current, options, dry_run=dry_run)
     summary = {"items": len(current), "repaired_legs": [], "inserted": 0, "uploaded": uploaded,
-               "verified": uploaded or (repair is not None and not repair.repaired_before)}  # fmt: skip
+               "verified": uploaded or (repair is not None and not repair.repaired_before),
+               "method": options.method, "plan_ms": None, "length_m": None, "waypoints": []}  # fmt: skip
     if repair is not None:
         summary.update(
-            repaired_legs=list(repair.repaired_before), inserted=repair.inserted, items=len(repair.items)
-        )
+            repaired_legs=list(repair.repaired_before), inserted=repair.inserted, items=len(repair.items),
+            plan_ms=round(repair.plan_ms, 3),
+            **mission_summary(repair.items, ctx.frame, ctx.position, autopilot=vehicle.autopilot),
+        )  # fmt: skip
         for path in options.outputs:
             mission = missions.items_to_mission(list(repair.items), autopilot=vehicle.autopilot)
             save(path, missions.PlanDocument(mission=mission, fence=ctx.fence, rally=()))
@@ -394,6 +421,7 @@ async def repair_live(vehicle: VehicleSession, *, options: PlanOptions, dry_run:
 async def download_live(vehicle: VehicleSession, what: str, path: str) -> dict:
     """`companion fence|mission download FILE`."""
     check_outputs([path], DOCUMENT_SUFFIXES)
+    summary: dict = {"uploaded": False, "verified": None}
     if what == "fence":
         items, fence = await vehicle.fence()
         doc = missions.PlanDocument(mission=None, fence=fence, rally=())
@@ -401,14 +429,18 @@ async def download_live(vehicle: VehicleSession, what: str, path: str) -> dict:
         items = await vehicle.download(MissionType.MISSION)
         mission = missions.items_to_mission(items, autopilot=vehicle.autopilot)
         doc = missions.PlanDocument(mission=mission, fence=missions.Fence(), rally=())
+        home, position = await vehicle.home(), await vehicle.position()
+        frame = missions.LocalFrame(home.latitude_deg, home.longitude_deg, home.amsl_altitude_m)
+        summary.update(mission_summary(items, frame, position, autopilot=vehicle.autopilot))
     save(path, doc)
     vehicle.log(f"wrote {len(items)} {what} items to {path}")
-    return {"items": len(items), "file": path}
+    return complete_summary({"items": len(items), "file": path, **summary})
 
 
 async def upload_live(vehicle: VehicleSession, what: str, path: str, *, margin_m: float | None) -> dict:
     """`companion fence|mission upload FILE`; a mission is first checked against the vehicle's fence."""
     doc = load_document(path)
+    summary: dict = {}
     if what == "fence":
         records: list[MissionItemRecord] = _records(lambda: missions.fence_to_items(doc.fence), path)
         if not records:
@@ -419,9 +451,12 @@ async def upload_live(vehicle: VehicleSession, what: str, path: str, *, margin_m
             raise InputError(path, "holds no mission items")
         records = _records(lambda: missions.mission_to_items(doc.mission, autopilot=vehicle.autopilot), path)
         kind = MissionType.MISSION
-        await _check_mission(vehicle, records, DEFAULT_MARGIN_M if margin_m is None else margin_m)
+        ctx = await _check_mission(vehicle, records, DEFAULT_MARGIN_M if margin_m is None else margin_m)
+        summary = mission_summary(records, ctx.frame, ctx.position, autopilot=vehicle.autopilot)
     await vehicle.upload(kind, records)
-    return {"items": len(records), "file": path, "uploaded": True, "verified": True}
+    return complete_summary(
+        {"items": len(records), "file": path, "uploaded": True, "verified": True, **summary}
+    )
 
 
 def _records(build, path: str) -> list[MissionItemRecord]:
@@ -431,7 +466,9 @@ def _records(build, path: str) -> list[MissionItemRecord]:
         raise InputError(path, str(exc)) from exc
 
 
-async def _check_mission(vehicle: VehicleSession, records: list[MissionItemRecord], margin_m: float) -> None:
+async def _check_mission(
+    vehicle: VehicleSession, records: list[MissionItemRecord], margin_m: float
+) -> LiveContext:
     """Refuse a mission file whose legs are not clear of the vehicle's fence (naming leg and zone)."""
     ctx = await read_context(vehicle, PlanOptions())
     points = [(ctx.position.latitude_deg, ctx.position.longitude_deg)]
@@ -441,3 +478,4 @@ async def _check_mission(vehicle: VehicleSession, records: list[MissionItemRecor
         if target is not None:
             points.append(target)
     check_path([ctx.frame.to_local(*p) for p in points], ctx.fence_m, margin_m)
+    return ctx

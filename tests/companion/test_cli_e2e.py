@@ -22,6 +22,7 @@ from tests.companion.conftest import free_udp_port, gcs_download
 from tests.companion.scenes import (
     BLOCKED_GOAL_M,
     CONCAVE,
+    FRAME,
     GOAL_M,
     HOME,
     WIDE,
@@ -280,3 +281,32 @@ def test_repair_again_after_a_fence_change_on_a_repaired_mission(start_vehicle, 
     assert json.loads(out)["uploaded"] is True
     again = [from_mavsdk(i) for i in gcs_download(vehicle.address[1])]
     assert changed.leg_problems(flown_points(again, autopilot), MARGIN) == []
+
+
+REQUIRED = {"length_m", "waypoints", "method", "plan_ms", "uploaded", "verified"}
+
+
+def test_every_json_output_carries_the_required_keys(start_vehicle, capsys, tmp_path):
+    vehicle = start_vehicle()
+    vehicle.call(vehicle.vehicle.set_mission, _crossing_mission("px4"))
+    link = _link(vehicle.address[1], "connect")
+    mission_file, fence_file = str(tmp_path / "m.plan"), str(tmp_path / "f.plan")
+    commands = [["repair"], ["repair"], ["mission", "download", mission_file],
+                ["mission", "upload", mission_file], ["fence", "download", fence_file],
+                ["fence", "upload", fence_file], ["route", "--to", _to(GOAL_M), "--dry-run"]]  # fmt: skip
+    summaries = {}
+    for argv in commands:
+        code, out, err = _run([*argv, "--json", *link], capsys)
+        assert code == 0, (argv, err)
+        summary = json.loads(out)
+        assert set(summary) >= REQUIRED, (argv, summary)
+        summaries.setdefault(argv[0], []).append(summary)
+    repaired, clean = summaries["repair"]
+    assert repaired["method"] == "iesovg" and repaired["plan_ms"] > 0 and repaired["uploaded"] is True
+    assert repaired["length_m"] > 0 and len(repaired["waypoints"]) == repaired["items"] + 1
+    points = [FRAME.to_local(lat, lon) for lat, lon, _alt in repaired["waypoints"]]
+    assert CONCAVE.leg_problems(points, MARGIN) == []
+    assert clean["uploaded"] is False and clean["length_m"] == pytest.approx(repaired["length_m"], abs=0.1)
+    download, upload = summaries["mission"]
+    assert download["waypoints"] == upload["waypoints"] and upload["verified"] is True
+    assert summaries["fence"][0]["length_m"] is None and summaries["fence"][1]["verified"] is True

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import os
 import signal
 import subprocess
@@ -143,6 +144,9 @@ def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     assert "fence changed" in err and "stopped" in err
     assert "Traceback" not in err
     assert '"uploads": 1' in out
+    summary = json.loads(out)
+    assert {"length_m", "waypoints", "method", "plan_ms", "uploaded", "verified"} <= set(summary)
+    assert summary["uploaded"] is True and summary["verified"] is True
 
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
