@@ -48,6 +48,8 @@ _LOCAL = {
 }
 _LINK = {MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM}
 _RETRY = {MissionRawResult.BUSY, MissionRawResult.INVALID_SEQUENCE, MissionRawResult.PROTOCOL_ERROR}
+_MALFORMED = ("CONNECTION_URL_INVALID", "BAUDRATE_UNKNOWN", "NOT_IMPLEMENTED")
+"""mavsdk ConnectionResult names that mean the URL is wrong; any other open failure is the link's."""
 _NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "geofence", MissionType.RALLY: "rally points"}
 
 Progress = Callable[[str], None]
@@ -181,7 +183,9 @@ class MavsdkUploader:
                 await self._mavsdk.add_any_connection(f"udpout://127.0.0.1:{self._forward_port}", forwarding)
         except (MavsdkConnectionError, ConnectionError) as exc:
             self.close()
-            raise UsageError(f"mavsdk cannot open {self.url}: {exc}") from exc
+            if any(name in str(exc) for name in _MALFORMED):  # the URL itself: the operator's typo
+                raise UsageError(f"mavsdk cannot open {self.url}: {exc}") from exc
+            raise ConnectionTimeout(self.url, f"cannot open the link: {exc}") from exc  # busy port, no device
 
     def close(self) -> None:
         """Destroy the plugin and the mavsdk instance; idempotent."""

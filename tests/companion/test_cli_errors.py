@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import socket
+
 import pytest
 
 import missions
@@ -101,3 +103,22 @@ def test_mission_upload_of_an_unreadable_file_says_read_not_write(capsys):
     assert "cannot read 'x.yaml'" in line and "write" not in line
     assert main(["mission", "upload", "/nonexistent/x.plan", "--connect", f"udpin://127.0.0.1:{port}"]) == 7
     assert "/nonexistent/x.plan" in _one_line_error(capsys)
+
+
+@pytest.mark.parametrize("style", ["connect", "mavlink", "serial"])
+def test_a_link_that_cannot_be_opened_exits_4(style, capsys):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as busy:
+        busy.bind(("127.0.0.1", 0))
+        port = busy.getsockname()[1]
+        link = {
+            "connect": ["--connect", f"udpin://127.0.0.1:{port}"],
+            "mavlink": [
+                "--connect",
+                f"udpout://127.0.0.1:{free_udp_port()}",
+                "--mavlink",
+                f"udpin:127.0.0.1:{port}",
+            ],
+            "serial": ["--connect", "serial:///dev/nonexistent-companion-test:57600"],
+        }[style]
+        assert main(["route", "--to", "47.4,8.5", "--timeout", "1", *link]) == EXIT_CONNECTION
+    assert "cannot open" in _one_line_error(capsys)
