@@ -21,6 +21,7 @@ from companion.errors import (
     EXIT_USAGE,
     EXIT_VERIFICATION,
     CompanionError,
+    Terminated,
     UsageError,
 )
 from companion.planning import DEFAULT_MARGIN_M, METHODS, check_method
@@ -204,18 +205,18 @@ def _link_options(args: argparse.Namespace) -> LinkOptions:
     )
 
 
-async def _route(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _route(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     options = _plan_options(args)
     return await workflow.route_live(
         vehicle, args.to, options=options, dry_run=args.dry_run, start=args.start
     )
 
 
-async def _repair(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _repair(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     return await workflow.repair_live(vehicle, options=_plan_options(args), dry_run=args.dry_run)
 
 
-async def _transfer(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _transfer(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     if args.action == "download":
         return await workflow.download_live(vehicle, args.command, args.file)
     return await workflow.upload_live(
@@ -223,24 +224,11 @@ async def _transfer(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
     )
 
 
-async def _run(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    installed = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            loop.add_signal_handler(sig, stop.set)
-            installed.append(sig)
-        except (RuntimeError, ValueError):  # not the main thread: the caller stops us another way
-            pass
-    try:
-        return await run_service(vehicle, options=_plan_options(args), stop=stop, poll_s=args.poll, log=_log)
-    finally:
-        for sig in installed:
-            loop.remove_signal_handler(sig)
+async def _run(args: argparse.Namespace, vehicle: VehicleSession, stop: asyncio.Event) -> dict:
+    return await run_service(vehicle, options=_plan_options(args), stop=stop, poll_s=args.poll, log=_log)
 
 
-_LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession], Awaitable[dict]]] = {
+_LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession, asyncio.Event], Awaitable[dict]]] = {
     "route": _route,
     "repair": _repair,
     "run": _run,
@@ -249,9 +237,50 @@ _LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession], Awaitable[dict]]
 }
 
 
+def _install_stop(command: str, stop: asyncio.Event, session: dict) -> list[int]:
+    """SIGTERM (and for `run` SIGINT) stop the command cleanly, also while waiting for the vehicle.
+
+    Once `run` is connected, a signal sets `stop` and the service finishes its round; before that, and
+    for the one-shot commands, it cancels the command (the session closes on the way out).
+    """
+    loop, task = asyncio.get_running_loop(), asyncio.current_task()
+
+    def on_signal() -> None:
+        if command == "run" and session.get("connected"):
+            stop.set()
+        elif not stop.is_set():
+            stop.set()
+            task.cancel()
+
+    installed = []
+    for sig in (signal.SIGTERM, signal.SIGINT) if command == "run" else (signal.SIGTERM,):
+        try:
+            loop.add_signal_handler(sig, on_signal)
+            installed.append(sig)
+        except (RuntimeError, ValueError):  # not the main thread: the caller stops us another way
+            pass
+    return installed
+
+
 async def _live(args: argparse.Namespace) -> dict:
-    async with VehicleSession(_link_options(args), log=_log) as vehicle:
-        return await _LIVE[args.command](args, vehicle)
+    stop, session = asyncio.Event(), {}
+    installed = _install_stop(args.command, stop, session)
+    try:
+        async with VehicleSession(_link_options(args), log=_log) as vehicle:
+            session["connected"] = True
+            return await _LIVE[args.command](args, vehicle, stop)
+    except asyncio.CancelledError:
+        if not stop.is_set():
+            raise
+        asyncio.current_task().uncancel()
+        if args.command != "run":
+            raise Terminated("terminated (SIGTERM)") from None
+        _log("stopped before the vehicle answered")
+        return {"rounds": 0, "repairs": 0, "uploads": 0, "errors": 0, "uploaded": False, "verified": False}
+    finally:
+        loop = asyncio.get_running_loop()
+        for sig in installed:
+            loop.remove_signal_handler(sig)
 
 
 def _check_files(args: argparse.Namespace) -> None:

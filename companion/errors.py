@@ -26,6 +26,12 @@ class CompanionError(Exception):
     exit_code: int = EXIT_INTERNAL
 
 
+class Terminated(CompanionError):
+    """SIGTERM stopped a one-shot command (128 + 15, as a shell reports it)."""
+
+    exit_code = 143
+
+
 class UsageError(CompanionError):
     """The command line is wrong (unknown flag, malformed value, conflicting options)."""
 

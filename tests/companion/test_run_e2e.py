@@ -19,6 +19,7 @@ from companion.service import run_service
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
 from companion.workflow import PlanOptions
+from tests.companion.conftest import free_udp_port
 from tests.companion.scenes import (
     CONCAVE,
     FRAME,
@@ -166,3 +167,22 @@ def test_run_repairs_its_own_repair_after_a_second_fence_change(start_vehicle, a
 
     counts, _changed = asyncio.run(_serve(vehicle.address[1], log, 0.5, script))
     assert counts["uploads"] == 2 and counts["errors"] == 0, log
+
+
+@pytest.mark.parametrize(("command", "code"), [(["run"], 0), (["route", "--to", "47.4,8.5"], 143)])
+def test_sigterm_while_waiting_for_the_first_heartbeat_stops_cleanly(command, code):
+    script = str(Path(sys.executable).with_name("companion"))
+    root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    argv = [script, *command, "--connect", f"udpin://127.0.0.1:{free_udp_port()}", "--timeout", "30"]
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert "waiting for the autopilot" in process.stderr.readline()  # no vehicle will ever answer
+        process.send_signal(signal.SIGTERM)
+        _out, err = process.communicate(timeout=15)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == code, err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
