@@ -54,11 +54,13 @@ _NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "geofence", Mission
 
 Progress = Callable[[str], None]
 _log = logging.getLogger("companion.mavsdk")
+_log.addHandler(logging.NullHandler())  # never logging's last-resort stderr: configure logging to see them
 _LEVELS = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARN: logging.WARNING}
 
 
 def _route_mavsdk_log(level: LogLevel, message: str, file: str | None, line: int) -> bool:
-    """mavsdk's own log lines go to Python logging (never to stdout, which --json owns)."""
+    """mavsdk's own log lines ("Timeout: retries exceeded" while a link is down, which the companion
+    reports in its own words) go to Python logging: never to stdout, which --json owns, nor raw stderr."""
     _log.log(_LEVELS.get(level, logging.ERROR), "%s", message)
     return True
 

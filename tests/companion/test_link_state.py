@@ -1,6 +1,9 @@
 """The pymavlink adapter's pure state update: range checks drop implausible fields, not the link."""
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -87,3 +90,17 @@ def test_position_home_and_mission_progress():
     state = apply_message(state, _msg(mavlink.MAVLink_command_ack_message(400, 0)), 0.0)
     assert state.command_acks == {400: 0}
     assert not math.isnan(state.position.amsl_altitude_m)
+
+
+def test_mavsdk_log_lines_go_to_logging_not_raw_stderr():
+    # a fresh interpreter: pytest's own log capture would hide logging's last-resort stderr handler
+    code = (
+        "from mavsdk.logging import LogLevel\n"
+        "from companion.uploader import _route_mavsdk_log\n"
+        "_route_mavsdk_log(LogLevel.WARN, 'Timeout: retries exceeded', None, 0)\n"
+        "_route_mavsdk_log(LogLevel.ERROR, 'Connection failed', None, 0)\n"
+    )
+    root = str(Path(__file__).resolve().parents[2])
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
