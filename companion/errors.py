@@ -26,6 +26,15 @@ class CompanionError(Exception):
     exit_code: int = EXIT_INTERNAL
 
 
+class InternalError(CompanionError):
+    """A bug on our side (e.g. the planner's own path check failed): one line asking for a report."""
+
+    exit_code = EXIT_INTERNAL
+
+    def __init__(self, what: str) -> None:
+        super().__init__(f"internal error: {what}; please report this with the command and its input files")
+
+
 class Terminated(CompanionError):
     """SIGTERM stopped a one-shot command (128 + 15, as a shell reports it)."""
 

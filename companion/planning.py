@@ -16,7 +16,7 @@ from shapely.ops import nearest_points, unary_union
 import missions
 import planner
 from companion.checks import check_path, leg_violation, minimum_clearance
-from companion.errors import InputError, NoPath, UsageError
+from companion.errors import CompanionError, InputError, InternalError, NoPath, UsageError
 from missions.records import Command, MissionItemRecord, MissionType, deg_to_e7, e7_to_deg
 
 METHODS = ("vg", "esovg", "iesovg")
@@ -93,6 +93,17 @@ def configuration_space(fence_m: object, margin_m: float, *, source: str) -> pla
         return planner.ConfigurationSpace(fence_m.exclusions, fence=fence_m.inclusion, margin=margin_m)
     except planner.InvalidGeometryError as exc:
         raise InputError(source, f"invalid geometry: {exc}") from exc
+    except planner.PlannerError as exc:
+        raise planner_error(exc) from exc
+
+
+def planner_error(exc: planner.PlannerError) -> CompanionError:
+    """A planner error the specific handlers did not take, as the companion's (never a traceback)."""
+    if isinstance(exc, planner.InvalidOptionError):
+        return UsageError(f"planner option: {exc}")
+    if isinstance(exc, planner.NoPathError | planner.InvalidGeometryError):
+        return NoPath(f"no collision-free path: {getattr(exc, 'reason', exc)}")
+    return InternalError(f"the planner's own check failed ({type(exc).__name__}: {exc})")
 
 
 def search(
@@ -102,10 +113,8 @@ def search(
     began = time.perf_counter()
     try:
         result = space.plan(start_m, goal_m, method=method)
-    except planner.NoPathError as exc:
-        raise NoPath(f"no collision-free path: {getattr(exc, 'reason', exc)}") from exc
-    except planner.InvalidGeometryError as exc:
-        raise NoPath(f"no collision-free path: {exc}") from exc
+    except planner.PlannerError as exc:  # PathCheckError is a planner bug; InvalidOptionError is usage
+        raise planner_error(exc) from exc
     return result, (time.perf_counter() - began) * 1000.0
 
 

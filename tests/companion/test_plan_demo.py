@@ -119,3 +119,20 @@ def test_plan_reads_back_its_own_geojson(tmp_path, capsys):
     assert main(["plan", str(out), "--json"]) == 0, capsys.readouterr().err
     again = json.loads(capsys.readouterr().out)
     assert again["length_m"] == pytest.approx(first["length_m"], abs=0.05)
+
+
+@pytest.mark.parametrize(
+    ("error", "code", "needle"),
+    [("PathCheckError", 1, "please report"), ("InvalidOptionError", 2, "planner option")],
+)
+def test_planner_errors_are_one_line_not_a_traceback(monkeypatch, capsys, error, code, needle):
+    import planner
+
+    def refuse(*_args, **_kwargs):
+        raise getattr(planner, error)("leg 2 meets obstacle 3")
+
+    monkeypatch.setattr(planner.ConfigurationSpace, "plan", refuse)
+    assert main(["plan", str(missions.example_path("demo.yaml"))]) == code
+    out, err = capsys.readouterr()
+    assert out == "" and needle in err and "leg 2 meets obstacle 3" in err
+    assert len(err.strip().splitlines()) == 1
