@@ -10,7 +10,7 @@ import sys
 from collections.abc import Awaitable, Callable, Sequence
 from pathlib import Path
 
-from companion import workflow
+from companion import console, workflow
 from companion.errors import (
     EXIT_CONNECTION,
     EXIT_INPUT,
@@ -21,6 +21,7 @@ from companion.errors import (
     EXIT_USAGE,
     EXIT_VERIFICATION,
     CompanionError,
+    Terminated,
     UsageError,
 )
 from companion.planning import DEFAULT_MARGIN_M, METHODS, check_method
@@ -182,7 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _log(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
+    console.err(line)  # a closed stderr drops progress lines; it never aborts an upload
 
 
 def _plan_options(args: argparse.Namespace) -> workflow.PlanOptions:
@@ -204,18 +205,18 @@ def _link_options(args: argparse.Namespace) -> LinkOptions:
     )
 
 
-async def _route(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _route(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     options = _plan_options(args)
     return await workflow.route_live(
         vehicle, args.to, options=options, dry_run=args.dry_run, start=args.start
     )
 
 
-async def _repair(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _repair(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     return await workflow.repair_live(vehicle, options=_plan_options(args), dry_run=args.dry_run)
 
 
-async def _transfer(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
+async def _transfer(args: argparse.Namespace, vehicle: VehicleSession, _stop: asyncio.Event) -> dict:
     if args.action == "download":
         return await workflow.download_live(vehicle, args.command, args.file)
     return await workflow.upload_live(
@@ -223,24 +224,11 @@ async def _transfer(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
     )
 
 
-async def _run(args: argparse.Namespace, vehicle: VehicleSession) -> dict:
-    stop = asyncio.Event()
-    loop = asyncio.get_running_loop()
-    installed = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            loop.add_signal_handler(sig, stop.set)
-            installed.append(sig)
-        except (RuntimeError, ValueError):  # not the main thread: the caller stops us another way
-            pass
-    try:
-        return await run_service(vehicle, options=_plan_options(args), stop=stop, poll_s=args.poll, log=_log)
-    finally:
-        for sig in installed:
-            loop.remove_signal_handler(sig)
+async def _run(args: argparse.Namespace, vehicle: VehicleSession, stop: asyncio.Event) -> dict:
+    return await run_service(vehicle, options=_plan_options(args), stop=stop, poll_s=args.poll, log=_log)
 
 
-_LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession], Awaitable[dict]]] = {
+_LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession, asyncio.Event], Awaitable[dict]]] = {
     "route": _route,
     "repair": _repair,
     "run": _run,
@@ -249,9 +237,50 @@ _LIVE: dict[str, Callable[[argparse.Namespace, VehicleSession], Awaitable[dict]]
 }
 
 
+def _install_stop(command: str, stop: asyncio.Event, session: dict) -> list[int]:
+    """SIGTERM (and for `run` SIGINT) stop the command cleanly, also while waiting for the vehicle.
+
+    Once `run` is connected, a signal sets `stop` and the service finishes its round; before that, and
+    for the one-shot commands, it cancels the command (the session closes on the way out).
+    """
+    loop, task = asyncio.get_running_loop(), asyncio.current_task()
+
+    def on_signal() -> None:
+        if command == "run" and session.get("connected"):
+            stop.set()
+        elif not stop.is_set():
+            stop.set()
+            task.cancel()
+
+    installed = []
+    for sig in (signal.SIGTERM, signal.SIGINT) if command == "run" else (signal.SIGTERM,):
+        try:
+            loop.add_signal_handler(sig, on_signal)
+            installed.append(sig)
+        except (RuntimeError, ValueError):  # not the main thread: the caller stops us another way
+            pass
+    return installed
+
+
 async def _live(args: argparse.Namespace) -> dict:
-    async with VehicleSession(_link_options(args), log=_log) as vehicle:
-        return await _LIVE[args.command](args, vehicle)
+    stop, session = asyncio.Event(), {}
+    installed = _install_stop(args.command, stop, session)
+    try:
+        async with VehicleSession(_link_options(args), log=_log) as vehicle:
+            session["connected"] = True
+            return await _LIVE[args.command](args, vehicle, stop)
+    except asyncio.CancelledError:
+        if not stop.is_set():
+            raise
+        asyncio.current_task().uncancel()
+        if args.command != "run":
+            raise Terminated("terminated (SIGTERM)") from None
+        _log("stopped before the vehicle answered")
+        return {"rounds": 0, "repairs": 0, "uploads": 0, "errors": 0, "uploaded": False, "verified": False}
+    finally:
+        loop = asyncio.get_running_loop()
+        for sig in installed:
+            loop.remove_signal_handler(sig)
 
 
 def _check_files(args: argparse.Namespace) -> None:
@@ -260,8 +289,12 @@ def _check_files(args: argparse.Namespace) -> None:
         workflow.check_outputs(args.out)
     elif args.command == "repair":
         workflow.check_outputs(args.out, workflow.DOCUMENT_SUFFIXES)
-    elif args.command in ("fence", "mission"):
+    elif args.command in ("fence", "mission") and args.action == "download":
         workflow.check_outputs([args.file], workflow.DOCUMENT_SUFFIXES)
+    elif args.command in ("fence", "mission"):  # upload: read it before connecting
+        workflow.check_input(args.file, workflow.DOCUMENT_SUFFIXES)
+    elif args.command == "demo":
+        workflow.check_directory(Path(args.out_dir))
 
 
 def _dispatch(args: argparse.Namespace) -> dict:
@@ -280,7 +313,7 @@ def _print_summary(command: str, summary: dict) -> None:
         from companion.demo import summary_lines
 
         lines = summary_lines(summary)
-    elif "length_m" in summary:
+    elif "obstacles_used" in summary:
         lines = [
             f"{summary['method']}: {summary['length_m']:.1f} m, {len(summary['waypoints'])} waypoints, "
             f"{summary['obstacles_used']} of {summary['obstacles_total']} obstacles used, rho "
@@ -290,8 +323,9 @@ def _print_summary(command: str, summary: dict) -> None:
             f"{summary['items']} items; uploaded {summary['uploaded']}, verified {summary['verified']}",
         ]
     else:
-        lines = [", ".join(f"{key} {value}" for key, value in summary.items())]
-    print("\n".join(lines))
+        shown = {k: v for k, v in summary.items() if k != "waypoints" and v is not None}
+        lines = [", ".join(f"{key} {value}" for key, value in shown.items())]
+    console.out("\n".join(lines))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -302,18 +336,23 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help / --version
             return int(exc.code or 0)
+        except BrokenPipeError:  # --help into a closed pipe
+            console.silence(sys.stdout)
+            return EXIT_OK
         if args.command is None:
-            parser.print_help()
+            console.out(parser.format_help().rstrip("\n"))
             return EXIT_USAGE
         summary = _dispatch(args)
     except CompanionError as exc:
-        print(f"companion: error: {exc}", file=sys.stderr)
+        console.err(f"companion: error: {exc}")
         return exc.exit_code
     except KeyboardInterrupt:
-        print("companion: interrupted", file=sys.stderr)
+        console.err("companion: interrupted")
         return 130
     if getattr(args, "json", False):
-        print(json.dumps(summary))
+        console.out(
+            json.dumps(workflow.complete_summary(summary))
+        )  # a closed stdout: the work is done, exit with its code quietly
     else:
         _print_summary(args.command, summary)
     return EXIT_OK

@@ -19,7 +19,18 @@ from companion.cli import main
 from companion.uploader import from_mavsdk
 from missions.records import Command, MissionItemRecord, MissionResult
 from tests.companion.conftest import free_udp_port, gcs_download
-from tests.companion.scenes import BLOCKED_GOAL_M, CONCAVE, GOAL_M, HOME, flown_points, to_global
+from tests.companion.scenes import (
+    BLOCKED_GOAL_M,
+    CONCAVE,
+    FRAME,
+    GOAL_M,
+    HOME,
+    WIDE,
+    flown_points,
+    square_on_last_leg,
+    straight_mission,
+    to_global,
+)
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -252,3 +263,50 @@ def test_link_lost_for_good_mid_upload_exits_4(start_vehicle, capsys):
     assert out == "" and "Traceback" not in err
     assert len([line for line in err.splitlines() if line.startswith("companion: error:")]) == 1
     assert vehicle.vehicle.mission == ()  # the half transfer never replaced the (empty) mission
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_repair_again_after_a_fence_change_on_a_repaired_mission(start_vehicle, capsys, autopilot):
+    vehicle = start_vehicle(autopilot, plan=WIDE.plan)
+    vehicle.call(vehicle.vehicle.set_mission, straight_mission(autopilot))
+    link = _link(vehicle.address[1], "connect")
+    code, _out, err = _run(["repair", *link], capsys)
+    assert code == 0, err
+    repaired = list(vehicle.vehicle.mission)
+    assert WIDE.leg_problems(flown_points(repaired, autopilot), MARGIN) == []
+    changed = square_on_last_leg(WIDE, repaired, autopilot=autopilot)
+    vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(changed.fence))
+    code, out, err = _run(["repair", "--json", *link], capsys)
+    assert code == 0, err
+    assert json.loads(out)["uploaded"] is True
+    again = [from_mavsdk(i) for i in gcs_download(vehicle.address[1])]
+    assert changed.leg_problems(flown_points(again, autopilot), MARGIN) == []
+
+
+REQUIRED = {"length_m", "waypoints", "method", "plan_ms", "uploaded", "verified"}
+
+
+def test_every_json_output_carries_the_required_keys(start_vehicle, capsys, tmp_path):
+    vehicle = start_vehicle()
+    vehicle.call(vehicle.vehicle.set_mission, _crossing_mission("px4"))
+    link = _link(vehicle.address[1], "connect")
+    mission_file, fence_file = str(tmp_path / "m.plan"), str(tmp_path / "f.plan")
+    commands = [["repair"], ["repair"], ["mission", "download", mission_file],
+                ["mission", "upload", mission_file], ["fence", "download", fence_file],
+                ["fence", "upload", fence_file], ["route", "--to", _to(GOAL_M), "--dry-run"]]  # fmt: skip
+    summaries = {}
+    for argv in commands:
+        code, out, err = _run([*argv, "--json", *link], capsys)
+        assert code == 0, (argv, err)
+        summary = json.loads(out)
+        assert set(summary) >= REQUIRED, (argv, summary)
+        summaries.setdefault(argv[0], []).append(summary)
+    repaired, clean = summaries["repair"]
+    assert repaired["method"] == "iesovg" and repaired["plan_ms"] > 0 and repaired["uploaded"] is True
+    assert repaired["length_m"] > 0 and len(repaired["waypoints"]) == repaired["items"] + 1
+    points = [FRAME.to_local(lat, lon) for lat, lon, _alt in repaired["waypoints"]]
+    assert CONCAVE.leg_problems(points, MARGIN) == []
+    assert clean["uploaded"] is False and clean["length_m"] == pytest.approx(repaired["length_m"], abs=0.1)
+    download, upload = summaries["mission"]
+    assert download["waypoints"] == upload["waypoints"] and upload["verified"] is True
+    assert summaries["fence"][0]["length_m"] is None and summaries["fence"][1]["verified"] is True

@@ -71,3 +71,68 @@ def test_demo_flies_clean(tmp_path, capsys):
     assert summary["vg_length_m"] == pytest.approx(summary["length_m"], rel=1e-6)
     assert (tmp_path / "demo.plan").exists() and "<svg" in (tmp_path / "demo.svg").read_text()
     assert missions.load_document(str(tmp_path / "demo.plan")).mission is not None
+
+
+@pytest.mark.parametrize("name", ["demo.yaml", "many_zones.yaml", "cup_trap.yaml"])
+def test_plan_at_margin_zero_grazes_the_zones(name, capsys):
+    assert main(["plan", str(missions.example_path(name)), "--margin", "0", "--json"]) == 0, (
+        capsys.readouterr().err
+    )
+    assert json.loads(capsys.readouterr().out)["clearance_m"] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_plan_failing_the_check_does_not_say_upload(monkeypatch, capsys):
+    import companion.planning
+    from companion.errors import UnsafeLeg
+
+    def unsafe(*_args, **_kwargs):
+        raise UnsafeLeg(1, "exclusion polygon 1", "crosses")
+
+    monkeypatch.setattr(companion.planning, "check_path", unsafe)
+    assert main(["plan", str(missions.example_path("demo.yaml"))]) == 3
+    err = capsys.readouterr().err
+    assert "upload" not in err and "leg 1 crosses exclusion polygon 1" in err
+
+
+def test_plan_a_fence_only_plan_from_its_planned_home_with_to(tmp_path, capsys):
+    scenario = missions.load_scenario(str(missions.example_path("demo.yaml")))
+    home = scenario.home
+    fence_only = tmp_path / "fence.plan"
+    empty = missions.Mission((), home=missions.Waypoint(home.latitude_deg, home.longitude_deg,
+                                                        home.altitude_m, frame="amsl"))  # fmt: skip
+    missions.save_document(
+        str(fence_only), missions.PlanDocument(mission=empty, fence=scenario.fence, rally=())
+    )
+    goal = f"{scenario.goal[0]:.8f},{scenario.goal[1]:.8f}"
+    assert main(["plan", str(fence_only), "--to", goal, "--json"]) == 0, capsys.readouterr().err
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["waypoints"][0][:2] == pytest.approx([home.latitude_deg, home.longitude_deg], abs=1e-7)
+    assert summary["waypoints"][-1][:2] == pytest.approx(list(scenario.goal), abs=1e-7)
+    assert main(["plan", str(fence_only)]) == 7  # no goal anywhere: one line naming the file
+    assert str(fence_only) in capsys.readouterr().err
+
+
+def test_plan_reads_back_its_own_geojson(tmp_path, capsys):
+    out = tmp_path / "route.geojson"
+    assert main(["plan", str(missions.example_path("demo.yaml")), "-o", str(out), "--json"]) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert main(["plan", str(out), "--json"]) == 0, capsys.readouterr().err
+    again = json.loads(capsys.readouterr().out)
+    assert again["length_m"] == pytest.approx(first["length_m"], abs=0.05)
+
+
+@pytest.mark.parametrize(
+    ("error", "code", "needle"),
+    [("PathCheckError", 1, "please report"), ("InvalidOptionError", 2, "planner option")],
+)
+def test_planner_errors_are_one_line_not_a_traceback(monkeypatch, capsys, error, code, needle):
+    import planner
+
+    def refuse(*_args, **_kwargs):
+        raise getattr(planner, error)("leg 2 meets obstacle 3")
+
+    monkeypatch.setattr(planner.ConfigurationSpace, "plan", refuse)
+    assert main(["plan", str(missions.example_path("demo.yaml"))]) == code
+    out, err = capsys.readouterr()
+    assert out == "" and needle in err and "leg 2 meets obstacle 3" in err
+    assert len(err.strip().splitlines()) == 1
