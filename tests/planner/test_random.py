@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -133,4 +135,7 @@ def test_hypothesis_margin_fence_and_offset(polys, start, goal, margin, offset):
     assert here.length == pytest.approx(naive_length(start, goal, polys, fence, margin), rel=REL)
     there = planner.plan(s, t, moved, fence=fence_moved, margin=margin)
     assert_feasible(there, s, t, moved, fence_moved, margin)
-    assert there.length == pytest.approx(here.length, rel=REL)
+    # Translating the input rounds each coordinate to the spacing of floats at the offset, so a
+    # path of a few centimetres may differ by that much in absolute terms, not relatively.
+    moved_by = 8 * math.ulp(max(abs(c) for c in offset))
+    assert there.length == pytest.approx(here.length, rel=REL, abs=moved_by)
