@@ -26,6 +26,21 @@ class CompanionError(Exception):
     exit_code: int = EXIT_INTERNAL
 
 
+class InternalError(CompanionError):
+    """A bug on our side (e.g. the planner's own path check failed): one line asking for a report."""
+
+    exit_code = EXIT_INTERNAL
+
+    def __init__(self, what: str) -> None:
+        super().__init__(f"internal error: {what}; please report this with the command and its input files")
+
+
+class Terminated(CompanionError):
+    """SIGTERM stopped a one-shot command (128 + 15, as a shell reports it)."""
+
+    exit_code = 143
+
+
 class UsageError(CompanionError):
     """The command line is wrong (unknown flag, malformed value, conflicting options)."""
 
@@ -56,10 +71,15 @@ class NoPath(CompanionError):
 class UnsafeLeg(NoPath):
     """The independent pre-upload check found a leg that violates the fence or a zone by the margin."""
 
-    def __init__(self, leg: int, zone: str, detail: str) -> None:
-        super().__init__(f"refusing to upload: leg {leg} {detail} {zone}")
+    def __init__(self, leg: int, zone: str, detail: str, *, action: str = "refusing to upload") -> None:
+        super().__init__(f"{action}: leg {leg} {detail} {zone}")
         self.leg = leg
         self.zone = zone
+        self.detail = detail
+
+    def saying(self, action: str) -> UnsafeLeg:
+        """The same finding worded for another command (`plan` uploads nothing)."""
+        return UnsafeLeg(self.leg, self.zone, self.detail, action=action)
 
 
 class ConnectionTimeout(CompanionError):

@@ -12,7 +12,6 @@ import functools
 import logging
 import math
 import struct
-import sys
 import time
 from collections.abc import Awaitable, Callable, Sequence
 from typing import Protocol
@@ -29,6 +28,7 @@ from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 from mavsdk.logging import LogLevel, log_subscribe
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRawError, MissionRawResult
 
+from companion import console
 from companion.errors import (
     ConnectionTimeout,
     LocalProtocolError,
@@ -48,15 +48,19 @@ _LOCAL = {
 }
 _LINK = {MissionRawResult.TIMEOUT, MissionRawResult.NO_SYSTEM}
 _RETRY = {MissionRawResult.BUSY, MissionRawResult.INVALID_SEQUENCE, MissionRawResult.PROTOCOL_ERROR}
+_MALFORMED = ("CONNECTION_URL_INVALID", "BAUDRATE_UNKNOWN", "NOT_IMPLEMENTED")
+"""mavsdk ConnectionResult names that mean the URL is wrong; any other open failure is the link's."""
 _NAMES = {MissionType.MISSION: "mission", MissionType.FENCE: "geofence", MissionType.RALLY: "rally points"}
 
 Progress = Callable[[str], None]
 _log = logging.getLogger("companion.mavsdk")
+_log.addHandler(logging.NullHandler())  # never logging's last-resort stderr: configure logging to see them
 _LEVELS = {LogLevel.DEBUG: logging.DEBUG, LogLevel.INFO: logging.INFO, LogLevel.WARN: logging.WARNING}
 
 
 def _route_mavsdk_log(level: LogLevel, message: str, file: str | None, line: int) -> bool:
-    """mavsdk's own log lines go to Python logging (never to stdout, which --json owns)."""
+    """mavsdk's own log lines ("Timeout: retries exceeded" while a link is down, which the companion
+    reports in its own words) go to Python logging: never to stdout, which --json owns, nor raw stderr."""
     _log.log(_LEVELS.get(level, logging.ERROR), "%s", message)
     return True
 
@@ -69,7 +73,7 @@ def _route_mavsdk_logs_once() -> None:
 
 
 def _stderr(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)
+    console.err(line)
 
 
 class TransferLost(VehicleProtocolError):
@@ -148,6 +152,19 @@ def _classify(call: str, exc: MissionRawError) -> Exception:
     return VehicleRejected(call, result)
 
 
+async def _poll_autopilot(mavsdk: Mavsdk, timeout_s: float) -> System | None:
+    """The first system with an autopilot, polled: mavsdk 4.1's `first_autopilot()` can run its result
+    callback while `destroy()` removes the connections (a segfault when no vehicle answered in time)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        for system in await mavsdk.get_systems():
+            if await system.has_autopilot():
+                return system
+        if time.monotonic() >= deadline:
+            return None
+        await asyncio.sleep(0.05)
+
+
 class MavsdkUploader:
     """mavsdk 4 (`mavsdk.asyncio`) as companion computer: connect, find the autopilot, move MissionRaw lists.
 
@@ -181,7 +198,9 @@ class MavsdkUploader:
                 await self._mavsdk.add_any_connection(f"udpout://127.0.0.1:{self._forward_port}", forwarding)
         except (MavsdkConnectionError, ConnectionError) as exc:
             self.close()
-            raise UsageError(f"mavsdk cannot open {self.url}: {exc}") from exc
+            if any(name in str(exc) for name in _MALFORMED):  # the URL itself: the operator's typo
+                raise UsageError(f"mavsdk cannot open {self.url}: {exc}") from exc
+            raise ConnectionTimeout(self.url, f"cannot open the link: {exc}") from exc  # busy port, no device
 
     def close(self) -> None:
         """Destroy the plugin and the mavsdk instance; idempotent."""
@@ -196,7 +215,7 @@ class MavsdkUploader:
     async def wait_connected(self, timeout_s: float) -> None:
         """Wait for the first autopilot (and, after a loss, for it to be connected again)."""
         if self._system is None:
-            system = await self._mavsdk.first_autopilot(timeout_s)
+            system = await _poll_autopilot(self._mavsdk, timeout_s)
             if system is None:
                 raise ConnectionTimeout(self.url, f"no autopilot heartbeat within {timeout_s:g} s")
             self._system = system

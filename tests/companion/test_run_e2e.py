@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import os
 import signal
 import subprocess
@@ -18,7 +19,18 @@ from companion.service import run_service
 from companion.session import LinkOptions, VehicleSession
 from companion.urls import parse_url
 from companion.workflow import PlanOptions
-from tests.companion.scenes import CONCAVE, FRAME, HOME, Scene, clean_mission, flown_points
+from tests.companion.conftest import free_udp_port
+from tests.companion.scenes import (
+    CONCAVE,
+    FRAME,
+    HOME,
+    WIDE,
+    Scene,
+    clean_mission,
+    flown_points,
+    square_on_last_leg,
+    straight_mission,
+)
 
 pytestmark = pytest.mark.timeout(60)
 MARGIN = 5.0
@@ -133,3 +145,44 @@ def test_console_script_run_reacts_and_stops_on_sigterm(start_vehicle):
     assert "fence changed" in err and "stopped" in err
     assert "Traceback" not in err
     assert '"uploads": 1' in out
+    summary = json.loads(out)
+    assert {"length_m", "waypoints", "method", "plan_ms", "uploaded", "verified"} <= set(summary)
+    assert summary["uploaded"] is True and summary["verified"] is True
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_run_repairs_its_own_repair_after_a_second_fence_change(start_vehicle, autopilot):
+    vehicle = start_vehicle(autopilot, plan=WIDE.plan)
+    vehicle.call(vehicle.vehicle.set_mission, straight_mission(autopilot))
+    log: list[str] = []
+
+    async def script():
+        await _until(lambda: _repaired(vehicle, WIDE, autopilot), log)
+        changed = square_on_last_leg(WIDE, list(vehicle.vehicle.mission), autopilot=autopilot)
+        await asyncio.sleep(0.5)
+        vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(changed.fence))
+        await _until(lambda: _repaired(vehicle, changed, autopilot), log)
+        await asyncio.sleep(1.0)
+        return changed
+
+    counts, _changed = asyncio.run(_serve(vehicle.address[1], log, 0.5, script))
+    assert counts["uploads"] == 2 and counts["errors"] == 0, log
+
+
+@pytest.mark.parametrize(("command", "code"), [(["run"], 0), (["route", "--to", "47.4,8.5"], 143)])
+def test_sigterm_while_waiting_for_the_first_heartbeat_stops_cleanly(command, code):
+    script = str(Path(sys.executable).with_name("companion"))
+    root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+    argv = [script, *command, "--connect", f"udpin://127.0.0.1:{free_udp_port()}", "--timeout", "30"]
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert "waiting for the autopilot" in process.stderr.readline()  # no vehicle will ever answer
+        process.send_signal(signal.SIGTERM)
+        _out, err = process.communicate(timeout=15)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == code, err
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
