@@ -26,6 +26,7 @@ from companion.workflow import (
     load_scenario,
     read_context,
     route_summary,
+    route_svg,
     save,
     write_file,
 )
@@ -128,14 +129,7 @@ async def fly_scenario(scenario: missions.Scenario, out_dir: Path, *, log: Log) 
         own = track_breaches(track, context.fence_m, context.frame)
     plan_path, svg_path = out_dir / "demo.plan", out_dir / "demo.svg"
     save(str(plan_path), missions.PlanDocument(mission=route.mission, fence=context.fence, rally=()))
-    svg = missions.render_svg(
-        fence=route.local_fence,
-        path_m=route.path_m,
-        start_m=route.path_m[0],
-        goal_m=route.goal_m,
-        margin_m=route.margin_m,
-        title=f"{scenario.name}: IESOVG {route.plan.length:.0f} m",
-    )
+    svg = route_svg(route, title=f"{scenario.name}: IESOVG {route.plan.length:.0f} m")
     write_file(str(svg_path), lambda: svg_path.write_text(svg, encoding="utf-8"))
     vg = routes["vg"]
     summary = {

@@ -187,20 +187,25 @@ def _circle_polygon(circle: missions.Circle) -> tuple[tuple[float, float], ...]:
     return tuple(frame.to_global(e, n) for e, n in fence_m.exclusions[0].exterior.coords[:-1])
 
 
+def route_svg(route: RoutePlan, *, title: str) -> str:
+    """The picture of a planned route: its fence and zones, the margin, the route and its waypoints."""
+    return missions.render_svg(
+        fence=route.local_fence,
+        path_m=route.path_m,
+        start_m=route.path_m[0],
+        goal_m=route.goal_m,
+        margin_m=route.margin_m,
+        title=title,
+    )
+
+
 def write_outputs(
     paths: Sequence[str], route: RoutePlan, fence: missions.Fence, *, title: str, log: Log
 ) -> list[str]:
     """Write the mission (and fence) by extension; .svg is the picture."""
     for path in paths:
         if Path(path).suffix.lower() == ".svg":
-            svg = missions.render_svg(
-                fence=route.local_fence,
-                path_m=route.path_m,
-                start_m=route.path_m[0],
-                goal_m=route.goal_m,
-                margin_m=route.margin_m,
-                title=title,
-            )
+            svg = route_svg(route, title=title)
             write_file(path, lambda: Path(path).write_text(svg, encoding="utf-8"))  # noqa: B023 (called here)
         else:
             save(path, missions.PlanDocument(mission=route.mission, fence=fence, rally=()))
