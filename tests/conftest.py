@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import signal
 import socket
 
 import pytest
@@ -27,6 +28,12 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
     """A `peers` test outside the bench venv says where it runs instead of failing on an import."""
     if item.get_closest_marker("peers") and not all(importlib.util.find_spec(p) for p in PEERS):
         pytest.skip("needs the benchmark peers: `make bench-test` runs it in .venv-bench")
+
+
+def default_sigint() -> None:
+    """A child's SIGINT back to its default (a `preexec_fn`): a suite started in the background by a
+    non-interactive shell ignores SIGINT, the children inherit that, and Python then leaves it ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def free_udp_port() -> int:

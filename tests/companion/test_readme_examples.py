@@ -32,7 +32,7 @@ import pytest
 
 import missions
 from companion.cli import main
-from tests.conftest import free_udp_port
+from tests.conftest import default_sigint, free_udp_port
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
@@ -153,6 +153,7 @@ def _process(words: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", module, *words[1:]],
         cwd=cwd, env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        preexec_fn=default_sigint,
     )  # fmt: skip
 
 

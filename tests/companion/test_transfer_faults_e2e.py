@@ -34,6 +34,7 @@ from missions.records import MissionResult, MissionType
 from sim_harness.netem import LinkFaults, NetemConfig
 from tests.companion.relay import DOWN, UP, Relay, Script, mavlink
 from tests.companion.scenes import FRAME, HOME
+from tests.conftest import default_sigint
 
 pytestmark = [pytest.mark.e2e, pytest.mark.timeout(120)]
 
@@ -428,7 +429,9 @@ def test_a_204_item_fence_lands_through_5_percent_loss():
     assert got.faulted("lost") > 10
     assert "uploading geofence: 204 items" in got.log
     assert any(line.startswith("uploading geofence: ") and "% of 204 items" in line for line in got.log)
-    assert got.log.count("uploading geofence: accepted by the vehicle") == got.attempts
+    # every attempt is accepted, or interrupted (a lost final ACK: the read-back then tells it landed)
+    ended = sum("upload attempt" in line and "interrupted" in line for line in got.log)
+    assert got.log.count("uploading geofence: accepted by the vehicle") + ended == got.attempts
 
 
 def test_a_truncated_datagram_before_each_first_request_is_survived():
@@ -472,7 +475,7 @@ def _upload_process(tmp_path, port: int, autopilot: str) -> subprocess.Popen:
         [sys.executable, "-m", "companion", "mission", "upload", str(path), "--margin", "0",
          "--connect", f"udpout://127.0.0.1:{port}", "--timeout", "3"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        env={**os.environ, "PYTHONUNBUFFERED": "1"}, preexec_fn=default_sigint,
     )  # fmt: skip
 
 
