@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
+from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
 from planner.visibility import RING_GROWTH, Active
 
@@ -57,8 +58,8 @@ class ArcPath:
 class _Queue:
     """The candidate tangents leaving one state, in key order, with their cached clearance."""
 
-    __slots__ = ("arrive", "batch", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense", "status",
-                 "target", "tu", "tv")  # fmt: skip
+    __slots__ = ("arrive", "batch", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense", "state",
+                 "status", "target", "tu", "tv")  # fmt: skip
 
     def __init__(self, order: np.ndarray, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
@@ -188,7 +189,11 @@ def shortest_arc_path(
     tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
     tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
     tphi = np.concatenate([phi, phi, [0.0]])
-    goal_x, goal_y = float(goal[0]), float(goal[1])
+    corner_pos = pos[:n]
+    corner_x, corner_y = corner_pos[:, 0].copy(), corner_pos[:, 1].copy()
+    all_targets = np.arange(len(target))
+    all_corners = np.arange(n)
+    bound = goal_barriers(active, goal, radius).bound
     # states
     st_node: list[int] = []
     st_sense: list[int] = []
@@ -197,13 +202,16 @@ def shortest_arc_path(
     st_parent: list[int] = []
     st_leave: list[float] = []  # progress on the parent's arc where the tangent to this state leaves
     st_points: list[tuple[np.ndarray, np.ndarray]] = []
+    st_until: list[float] = []  # the last progress at which a tangent may leave this state
     arrivals: dict[tuple[int, int], list[tuple[float, float, float]]] = {}  # (node, sense) -> (a, g, hi)
     first_a = np.full(2 * n + 1, np.nan)  # the last slot stands for the goal, never settled
     first_g = np.full(2 * n + 1, np.nan)
     first_hi = np.full(2 * n + 1, np.nan)
-    queues: dict[int, _Queue] = {}
-    heap: list[tuple[float, int, int, int]] = []
+    queues: list[_Queue] = []
+    chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
+    tol = active.tol
 
     def span(node: int, s: int, a: float) -> tuple[float, float]:
         """The free part (lo, hi) of the arc, in the state's own progress, holding progress a."""
@@ -220,15 +228,18 @@ def shortest_arc_path(
 
     def dominated(node: int, s: int, a: float, g: float) -> bool:
         for a1, g1, hi1 in arrivals.get((node, s), ()):
-            if (
-                a1 <= a + ANGLE_TOL
-                and a <= hi1 + ANGLE_TOL
-                and g1 + radius * max(a - a1, 0.0) <= g + active.tol
-            ):
+            if a1 <= a + ANGLE_TOL and a <= hi1 + ANGLE_TOL and g1 + radius * max(a - a1, 0.0) <= g + tol:
                 return True
         return False
 
-    all_targets = np.arange(len(target))
+    def until(node: int, s: int, a: float, g: float, hi: float) -> float:
+        """The last progress worth leaving from: where an earlier arrival further along the same free
+        part reaches the arc at no more cost, everything it offers from there on it offers already."""
+        last = hi
+        for a1, g1, hi1 in arrivals.get((node, s), ()):
+            if a < a1 <= hi + ANGLE_TOL and hi1 == hi and g1 - radius * a1 <= g - radius * a + tol:
+                last = min(last, a1)
+        return last
 
     def _key(node: int, s: int) -> int:
         return arc_key(int(nodes[node]), s) if node < n else -1
@@ -239,12 +250,11 @@ def shortest_arc_path(
         out[corner] = 2 * nodes[tgt[corner]] + (sv[corner] > 0)
         return out
 
-    corner_pos = pos[:n]
-
-    def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
-        """Targets whose tangent from this arc can leave within progress [a, hi]: the normal towards a
-        target's centre turns by at most asin(2r / distance) to become the tangent's normal."""
-        dx, dy = corner_pos[:, 0] - pos[node, 0], corner_pos[:, 1] - pos[node, 1]
+    def _facing(node: int, s: int, a: float, hi: float, near: np.ndarray) -> np.ndarray:
+        """The corners among ``near`` whose tangent from this arc can leave within progress [a, hi]:
+        the normal towards a target's centre turns by at most asin(2r / distance) to become the
+        tangent's normal."""
+        dx, dy = corner_x[near] - pos[node, 0], corner_y[near] - pos[node, 1]
         dist = np.hypot(dx, dy)
         theta = np.arctan2(s * dx, -s * dy)  # the direction of s * left(centre - centre)
         if s > 0:
@@ -254,7 +264,14 @@ def shortest_arc_path(
         slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(dist, 1e-300))) + 1e-6
         lo, top = a - slack, hi + slack
         keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
-        near = np.flatnonzero(keep)
+        return near[keep]
+
+    def candidates(state: int) -> np.ndarray:
+        """The targets of a state: every corner in both senses (those its arc faces) and the goal."""
+        node = st_node[state]
+        if node >= n:
+            return all_targets
+        near = _facing(node, st_sense[state], st_arrive[state], st_until[state], all_corners)
         return np.concatenate([near, near + n, [2 * n]])
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
@@ -267,18 +284,27 @@ def shortest_arc_path(
         st_leave.append(leave)
         st_points.append(pts)
         hi = span(node, s, a)[1]
+        st_until.append(until(node, s, a, g, hi) if node < n else hi)
         if node < n:
             arrivals.setdefault((node, s), []).append((a, g, hi))
             slot = node if s > 0 else node + n
             if np.isnan(first_a[slot]):
                 first_a[slot], first_g[slot], first_hi[slot] = a, g, hi
+        expand(state)
+
+    def expand(state: int) -> None:
+        """Queue the tangents leaving a state, in key order."""
+        sel = candidates(state)
+        if not len(sel):
+            return
+        node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
         cu = pos[node]
-        sel = all_targets if node >= n else _facing(node, s, a, hi)
         ok, d, length, tu, tv = tangents(cu, s * radius, target_pos[sel], target_r[sel])
         ok &= target[sel] != node
         leave_at = np.zeros(len(sel))
         if node < n:
             # leave within the free part of this arc, no earlier than the arrival
+            hi = st_until[state]
             nux, nuy = -s * d[:, 1], s * d[:, 0]
             ix, iy, ox, oy = n_in[node, 0], n_in[node, 1], n_out[node, 0], n_out[node, 1]
             if s > 0:
@@ -304,11 +330,13 @@ def shortest_arc_path(
         slot[~at] = 2 * n
         fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
         beaten = at & (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
-        beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + active.tol
+        beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
         k, ids, arrive, cost = k[~beaten], ids[~beaten], arrive[~beaten], cost[~beaten]
         if not len(ids):
             return
-        chunk_order, chunk_dist = active.chunks_by_distance(cu)
+        if node not in chunks:
+            chunks[node] = active.chunks_by_distance(cu)
+        chunk_order, chunk_dist = chunks[node]
         own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
         uniq, back = np.unique(target[ids], return_inverse=True)
         ends = pos[uniq]
@@ -316,23 +344,25 @@ def shortest_arc_path(
         k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
         if not len(ids):
             return
-        hx, hy = tv[k, 0] - goal_x, tv[k, 1] - goal_y
-        keys = cost + np.hypot(hx, hy)
+        keys = cost + bound(tv[k])
         order = np.argsort(keys, kind="stable")
-        queues[state] = _Queue(
-            order,
-            keys=keys,
-            target=target[ids],
-            sense=sense[ids].astype(np.int8),
-            arrive=arrive,
-            leave=leave_at[k],
-            cost=cost,
-            tu=tu[k],
-            tv=tv[k],
-            chunk_order=chunk_order,
-            chunk_dist=chunk_dist,
+        queues.append(
+            _Queue(
+                order,
+                keys=keys,
+                target=target[ids],
+                sense=sense[ids].astype(np.int8),
+                arrive=arrive,
+                leave=leave_at[k],
+                cost=cost,
+                tu=tu[k],
+                tv=tv[k],
+                chunk_order=chunk_order,
+                chunk_dist=chunk_dist,
+            )
         )
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), state, 0))
+        queues[-1].state = state
+        heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
@@ -373,8 +403,9 @@ def shortest_arc_path(
 
     settle(s_id, 0, 0.0, 0.0, -1, 0.0, (start, start))
     while heap:
-        _, _, state, k = heapq.heappop(heap)
-        queue = queues[state]
+        _, _, qid, k = heapq.heappop(heap)
+        queue = queues[qid]
+        state = queue.state
         size = len(queue.keys)
         found = -1
         while True:
@@ -387,12 +418,12 @@ def shortest_arc_path(
             if k == size:
                 break
             if heap and queue.keys[k] > heap[0][0]:
-                heapq.heappush(heap, (float(queue.keys[k]), next(counter), state, k))
+                heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
                 break
         if found < 0:
             continue
         if k + 1 < size:
-            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), state, k + 1))
+            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), qid, k + 1))
         pts = (queue.tu[k], queue.tv[k])
         if x == g_id:
             return trace(state, float(queue.leave[k]), pts, float(queue.cost[k]))
