@@ -58,13 +58,14 @@ class ArcPath:
 class _Queue:
     """The candidate tangents leaving one state, in key order, with their cached clearance."""
 
-    __slots__ = ("arrive", "batch", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense", "state",
-                 "status", "target", "tu", "tv")  # fmt: skip
+    __slots__ = ("arrive", "batch", "bounded", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense",
+                 "state", "status", "target", "tu", "tv")  # fmt: skip
 
     def __init__(self, order: np.ndarray, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
             setattr(self, name, values[order] if name not in ("chunk_order", "chunk_dist") else values)
         self.status = np.full(len(order), UNKNOWN, dtype=np.int8)
+        self.bounded = np.full(len(order), np.nan)
         self.batch = FIRST_BATCH
 
 
@@ -344,7 +345,7 @@ def shortest_arc_path(
         k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
         if not len(ids):
             return
-        keys = cost + bound(tv[k])
+        keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
         queues.append(
             _Queue(
@@ -363,6 +364,14 @@ def shortest_arc_path(
         )
         queues[-1].state = state
         heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
+
+    def key_of(queue: _Queue, k: int) -> float:
+        """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on."""
+        if np.isnan(queue.bounded[k]):
+            idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
+            idx = idx[np.isnan(queue.bounded[idx])]
+            queue.bounded[idx] = np.maximum(queue.keys[idx], queue.cost[idx] + bound(queue.tv[idx]))
+        return float(queue.bounded[k])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
@@ -403,26 +412,35 @@ def shortest_arc_path(
 
     settle(s_id, 0, 0.0, 0.0, -1, 0.0, (start, start))
     while heap:
+        # a queue's walk (index k >= 0) takes its tangents in order of their straight-line keys; a
+        # tangent whose barrier key is larger waits in the heap under that key (index -1 - k)
         _, _, qid, k = heapq.heappop(heap)
         queue = queues[qid]
         state = queue.state
         size = len(queue.keys)
+        walk = k >= 0
+        k = k if walk else -1 - k
         found = -1
         while True:
             x, sx = int(queue.target[k]), int(queue.sense[k])
             fresh = x == g_id or not dominated(x, sx, float(queue.arrive[k]), float(queue.cost[k]))
+            if fresh and walk:
+                key = key_of(queue, k)
+                if heap and key > heap[0][0]:
+                    heapq.heappush(heap, (key, next(counter), qid, -1 - k))
+                    fresh = False
             if fresh and status_of(state, queue, k) == CLEAR:
                 found = k
                 break
             k += 1
-            if k == size:
+            if k == size or not walk:
                 break
             if heap and queue.keys[k] > heap[0][0]:
                 heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
                 break
         if found < 0:
             continue
-        if k + 1 < size:
+        if walk and k + 1 < size:
             heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), qid, k + 1))
         pts = (queue.tu[k], queue.tv[k])
         if x == g_id:
