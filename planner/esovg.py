@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 
 FULL_MAP_RHO = 180.0
 FULL_MAP_SHARE = 0.5  # after the first round, a subset holding more than this share goes to the full map
@@ -101,13 +101,15 @@ def iterate(
     search: Callable[[np.ndarray], Any],
     meeting: Callable[[Any], np.ndarray] | None = None,
     reach: float = 0.0,
+    tip: float = 0.0,
 ) -> Rounds:
     """Run ESOVG rounds (``rounds=1`` is plain ESOVG; ``None`` is IESOVG until certified, on the full
     map at once when the map is small).
 
     ``search(mask)`` plans among the blocked regions selected by the boolean ``mask``; ``meeting(path)``
     (default: ``legs_meeting``) gives the regions a path meets, and the rhombus takes the regions within
-    ``reach`` of it.
+    ``reach`` of it. ``tip`` > 0 blunts the rhombus's tips: the space also holds the band round the base
+    line of ``tip`` times the rhombus's half-width, so a detour near start or goal stays inside.
     """
     if meeting is None:
 
@@ -124,6 +126,9 @@ def iterate(
             rho = FULL_MAP_RHO
         if rho < FULL_MAP_RHO:
             space = rhombus(start, goal, rho)
+            if tip > 0.0:
+                half = tip * float(np.hypot(*(goal - start))) / 2.0 * math.tan(math.radians(rho) / 2.0)
+                space = space.union(LineString([start, goal]).buffer(half, quad_segs=2))
             near = (
                 tree.query(space, predicate="dwithin", distance=reach)
                 if reach

@@ -35,6 +35,9 @@ from planner.visibility import activate, build_scene
 
 METHODS = ("vg", "esovg", "iesovg")
 TOLERANCE = 1e-9  # relative to the extent of the local frame
+# exact clearance: the rhombus's tips blunted to this share of its half-width. With a margin, detours
+# round the obstacles near start or goal leave the thin tips (N = 5000: one round instead of two)
+ARC_TIP = 0.25
 
 
 def _local_origin(geoms: np.ndarray) -> np.ndarray:
@@ -240,6 +243,7 @@ class ConfigurationSpace:
                 search=search,
                 meeting=arcs.meeting if arcs is not None else None,
                 reach=self._margin if arcs is not None else 0.0,
+                tip=ARC_TIP if arcs is not None else 0.0,
             )
             path, mask, rounds_rho = rounds.path, rounds.mask, rounds.rho
             iterations, certified = rounds.iterations, rounds.certified
