@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import planner
 from bench.check import FieldIndex, same_length
-from bench.fields import Field, random_field
+from bench.fields import Field, paper_side_m, random_field
 from bench.peers import NoPath, extremitypathfinder_solver
 from bench.report import Section, factor, ms, table
 from bench.timing import Group, Growth, Outcome, alternate
@@ -68,6 +68,12 @@ def _feasible(field: Field, result: object) -> bool:
     return FieldIndex(field).feasible(result.waypoints, field.start, field.goal)
 
 
+def _density(n: int) -> str:
+    """The obstacle density of the paper field of n obstacles: sizes predict each other's time only
+    at one density (N = 500 is denser than N = 200 and N >= 1000, and much slower with a margin)."""
+    return f"{n / (paper_side_m(n) / 1000.0) ** 2:g} per km²"
+
+
 def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
     """Table 1: VG, ESOVG (rho = 14) and IESOVG on the paper's random fields."""
     rows, data = [], {}
@@ -81,6 +87,7 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
                 "IESOVG": _plan(field, "iesovg", rho=14.0, rho_step=8.0),
                 MARGIN: _plan(field, "iesovg", margin=MARGIN_M, corner_error=CORNER_ERROR_M),
             },
+            series=_density(field.n),
         )
         for field in fields
     ]

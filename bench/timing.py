@@ -102,10 +102,15 @@ class Outcome:
 
 @dataclass(frozen=True, slots=True)
 class Group:
-    """The calls to compare at one size (a field), named; `size` feeds the skip predictions."""
+    """The calls to compare at one size (a field), named; `size` feeds the skip predictions.
+
+    Sizes of one `series` (e.g. one obstacle density) predict each other only: a denser field's time
+    says little about the next size at the usual density.
+    """
 
     size: float
     calls: dict[str, Callable[[], object]]
+    series: str = ""
 
 
 def alternate(
@@ -135,8 +140,9 @@ def alternate(
             turn = r % len(names)
             for name in names[turn:] + names[:turn]:
                 outcome = outcomes[name]
+                seen_as = f"{name} ({group.series})" if group.series else name
                 if r == 0:
-                    outcome.note = growth.skip_reason(name, group.size)
+                    outcome.note = growth.skip_reason(seen_as, group.size)
                 if outcome.note is not None:
                     continue
                 seconds, result = timed(lambda call=group.calls[name]: _answer(call, expected))
@@ -144,7 +150,7 @@ def alternate(
                 if r == 0:
                     outcome.result = result
                     outcome.note = growth.stop_reason(seconds)
-                    growth.record(name, group.size, seconds)
+                    growth.record(seen_as, group.size, seconds)
         r += 1
     return table
 

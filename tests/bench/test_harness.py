@@ -99,6 +99,25 @@ def test_alternate_keeps_expected_errors_as_answers_and_skips_slow_sizes():
     assert large["ok"].seconds == [] and large["ok"].note.startswith("skipped")
 
 
+@pytest.mark.usefixtures("frozen_heap")
+def test_sizes_predict_only_within_their_series():
+    """A slow denser field (its own series) does not get the next size at the usual density skipped."""
+    growth = Growth(limit_s=10.0)
+    growth.record("ok (dense)", 1, 1.0)
+    growth.record("ok (dense)", 2, 8.0)
+    [usual] = alternate([Group(100, {"ok": lambda: 3}, series="usual")], runs=1, growth=growth)
+    assert usual["ok"].note is None and usual["ok"].result == 3
+    [dense] = alternate([Group(100, {"ok": lambda: 3}, series="dense")], runs=1, growth=growth)
+    assert dense["ok"].seconds == [] and dense["ok"].note.startswith("skipped")
+
+
+def test_paper_sizes_at_one_density_share_a_series():
+    """The slope rows take N = 200, 1000 and 5000: one density, so their times predict each other."""
+    density = bench.paper._density
+    assert density(200) == density(1000) == density(5000)
+    assert density(500) != density(200)
+
+
 def test_rendering():
     assert table(("a", "b"), [(1, 2)]).splitlines() == ["| a | b |", "|---|---|", "| 1 | 2 |"]
     svg = chart_svg({"VG": [(15, 0.001), (200, 0.01)], "peer": [(15, 0.1), (200, 20.0)]}, title="t")
