@@ -194,7 +194,7 @@ def shortest_arc_path(
     corner_x, corner_y = corner_pos[:, 0].copy(), corner_pos[:, 1].copy()
     all_targets = np.arange(len(target))
     all_corners = np.arange(n)
-    bound = goal_barriers(active, goal, radius).bound
+    bound = goal_barriers(active, start, goal, radius).bound
     # states
     st_node: list[int] = []
     st_sense: list[int] = []

@@ -1,12 +1,13 @@
 """A lower bound of the distance to the goal that sees the largest obstacles: chords as barriers.
 
 A path keeping the margin never enters an obstacle grown by the margin, so it never crosses the chord
-between the two points where the tangents from the goal touch a convex grown obstacle. The shortest way
-from a point x to the goal in the plane less a few such chords bends only at their ends (a small
-visibility graph, solved once per search): it is at most the true distance and, as the geodesic
-distance of a larger free space, changes along any path by no more than the path's length. So it is a
-consistent A* heuristic (the search stays exact, every state settled at its first arrival). The
-barriers are the active convex obstacles that cover the widest angles seen from the goal.
+between the two points where the tangents from the goal (or from the start) touch a convex grown
+obstacle. The shortest way from a point x to the goal in the plane less a few such chords bends only at
+their ends (a small visibility graph, solved once per search): it is at most the true distance and, as
+the geodesic distance of a larger free space, changes along any path by no more than the path's length.
+So it is a consistent A* heuristic (the search stays exact, every state settled at its first arrival). The
+barriers are the active convex obstacles that cover the widest angles seen from the goal (the chords
+that bound the last part of every path) and from the start (the first part).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from planner.visibility import Active
 
-BARRIERS = 24  # convex obstacles per search whose chords bound the distance to the goal
+BARRIERS = 8  # chords from the obstacles seen widest from the goal, and as many from the start
 SHRINK = 1e-6  # the chords' margin shrunk by this share (and the tolerance): inside the grown obstacle
 
 
@@ -53,31 +54,33 @@ class Barriers:
         return ~((o1 * o2 < 0.0) & (o3 * o4 < 0.0)).any(axis=2)
 
 
-def goal_barriers(active: Active, goal: np.ndarray, radius: float, count: int = BARRIERS) -> Barriers:
-    """The chords of the ``count`` active convex obstacles (grown by ``radius``) that cover the widest
-    angles seen from the goal, and the distances from their ends to the goal."""
-    p, q = _chords(active, goal, radius, count)
+def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: float) -> Barriers:
+    """The chords of the BARRIERS active convex obstacles (grown by ``radius``) that cover the widest
+    angles seen from the goal and of as many seen from the start, and the distances from their ends to
+    the goal."""
+    p_goal, q_goal = _chords(active, goal, radius, BARRIERS)
+    p_start, q_start = _chords(active, start, radius, BARRIERS)
+    p, q = np.concatenate([p_goal, p_start]), np.concatenate([q_goal, q_start])
     ends = np.concatenate([p, q, goal[None, :]])
     chords = Barriers(p, q, ends, np.zeros(len(ends)))
     seen = chords._open(ends, ends)
     step = np.hypot(ends[:, None, 0] - ends[None, :, 0], ends[:, None, 1] - ends[None, :, 1])
     step = np.where(seen, step, np.inf)
-    # Dijkstra from the goal over the ends (dense: at most 2 BARRIERS + 1 nodes)
-    dist = np.full(len(ends), np.inf)
+    # shortest distances to the goal over the ends: min-plus relaxation until nothing changes (a path
+    # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes)
+    dist = step[:, -1].copy()
     dist[-1] = 0.0
-    done = np.zeros(len(ends), dtype=bool)
     for _ in range(len(ends)):
-        left = np.where(done, np.inf, dist)
-        u = int(np.argmin(left))
-        if not np.isfinite(left[u]):
+        better = np.minimum(dist, (step + dist[None, :]).min(axis=1))
+        if np.array_equal(better, dist):
             break
-        done[u] = True
-        dist = np.minimum(dist, dist[u] + step[u])
+        dist = better
     return Barriers(p, q, ends, dist)
 
 
-def _chords(active: Active, goal: np.ndarray, radius: float, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """Ends of the chords between the tangent points from the goal of the widest grown convex obstacles."""
+def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ends of the chords between the tangent points from ``eye`` of the ``count`` grown convex obstacles
+    that cover the widest angles seen from there."""
     scene = active.scene
     r = radius * (1.0 - SHRINK) - 4.0 * active.tol
     ents = np.flatnonzero(active.entity_mask[:-1] & scene.convex[:-1])
@@ -87,7 +90,7 @@ def _chords(active: Active, goal: np.ndarray, radius: float, count: int) -> tupl
     begin, stop = scene.entity_start[ents], scene.entity_stop[ents]
     counts = stop - begin
     verts = np.repeat(begin - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
-    rel = scene.vertex[verts] - goal
+    rel = scene.vertex[verts] - eye
     dist = np.hypot(rel[:, 0], rel[:, 1])
     first = np.cumsum(counts) - counts
     group = np.repeat(np.arange(len(ents)), counts)
@@ -105,7 +108,7 @@ def _chords(active: Active, goal: np.ndarray, radius: float, count: int) -> tupl
         vertex = at[once]  # per obstacle, the vertex whose margin circle the tangent touches
         turn_to = base + extreme
         reach = np.sqrt(np.maximum(dist[vertex] ** 2 - r * r, 0.0))
-        ends.append(goal + reach[:, None] * np.column_stack([np.cos(turn_to), np.sin(turn_to)]))
+        ends.append(eye + reach[:, None] * np.column_stack([np.cos(turn_to), np.sin(turn_to)]))
     p, q = ends
     width = np.where(fine & (np.hypot(*(q - p).T) > 0.0), top - bottom, -1.0)
     pick = np.argsort(-width, kind="stable")[:count]
