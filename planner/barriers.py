@@ -114,4 +114,3 @@ def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple
     pick = np.argsort(-width, kind="stable")[:count]
     pick = pick[width[pick] > 0.0]
     return p[pick], q[pick]
-
