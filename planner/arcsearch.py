@@ -300,8 +300,9 @@ def shortest_arc_path(
             return
         node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
         cu = pos[node]
+        tgt, sv = target[sel], sense[sel]
         ok, d, length, tu, tv = tangents(cu, s * radius, target_pos[sel], target_r[sel])
-        ok &= target[sel] != node
+        ok &= tgt != node
         leave_at = np.zeros(len(sel))
         if node < n:
             # leave within the free part of this arc, no earlier than the arrival
@@ -314,34 +315,29 @@ def shortest_arc_path(
                 pu = np.arctan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
             ok &= (pu >= a - ANGLE_TOL) & (pu <= hi + ANGLE_TOL)
             leave_at = np.clip(pu, a, max(hi, a))
-        k = np.flatnonzero(ok)  # local to sel
-        ids = sel[k]
         # arrive within the target's arc
-        at = target[ids] < n
-        sv = sense[ids]
-        nv = sv[:, None] * np.column_stack([-d[k, 1], d[k, 0]])
-        pv = progress(nv, tin[ids], tout[ids], sv)
-        lim = tphi[ids]
-        inside = ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
-        k, ids, pv, at, lim = k[inside], ids[inside], pv[inside], at[inside], lim[inside]
+        at = tgt < n
+        nv = sv[:, None] * np.column_stack([-d[:, 1], d[:, 0]])
+        pv = progress(nv, tin[sel], tout[sel], sv)
+        lim = tphi[sel]
+        ok &= ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
         arrive = np.where(at, np.clip(pv, 0.0, lim), 0.0)
-        cost = g + radius * (leave_at[k] - a) + length[k]
+        cost = g + radius * (leave_at - a) + length
         # dominated by the first arrival on the same free part of the target's arc
-        slot = np.where(sense[ids] > 0, target[ids], target[ids] + n)
-        slot[~at] = 2 * n
+        slot = np.where(at, np.where(sv > 0, tgt, tgt + n), 2 * n)
         fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
-        beaten = at & (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
+        beaten = (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
         beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
-        k, ids, arrive, cost = k[~beaten], ids[~beaten], arrive[~beaten], cost[~beaten]
-        if not len(ids):
+        k = np.flatnonzero(ok & ~(beaten & at))  # local to sel
+        if not len(k):
             return
+        ids, arrive, cost = sel[k], arrive[k], cost[k]
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(cu)
         chunk_order, chunk_dist = chunks[node]
         own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-        uniq, back = np.unique(target[ids], return_inverse=True)
-        ends = pos[uniq]
-        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(*(ends - cu).T))[back.reshape(-1)]
+        ends = target_pos[ids]
+        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
         k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
         if not len(ids):
             return
