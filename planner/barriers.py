@@ -87,16 +87,12 @@ def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple
     empty = np.zeros((0, 2))
     if not len(ents) or r <= 0.0 or count <= 0:
         return empty, empty
-    begin, stop = scene.entity_start[ents], scene.entity_stop[ents]
-    counts = stop - begin
-    verts = np.repeat(begin - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
+    verts, first, group = _ring_vertices(scene.entity_start[ents], scene.entity_stop[ents])
     rel = scene.vertex[verts] - eye
     dist = np.hypot(rel[:, 0], rel[:, 1])
-    first = np.cumsum(counts) - counts
-    group = np.repeat(np.arange(len(ents)), counts)
-    angle = np.arctan2(rel[:, 1], rel[:, 0])
-    base = angle[first]
-    turn = (angle - base[group] + np.pi) % (2.0 * np.pi) - np.pi
+    # directions measured from each obstacle's first vertex (an obstacle spans less than half a turn)
+    base = np.arctan2(rel[first, 1], rel[first, 0])
+    turn = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - base[group])))
     half = np.arcsin(np.minimum(1.0, r / np.maximum(dist, 1e-300)))
     hi, lo = turn + half, turn - half
     top, bottom = np.maximum.reduceat(hi, first), np.minimum.reduceat(lo, first)
@@ -114,3 +110,11 @@ def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple
     pick = np.argsort(-width, kind="stable")[:count]
     pick = pick[width[pick] > 0.0]
     return p[pick], q[pick]
+
+
+def _ring_vertices(begin: np.ndarray, stop: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The vertex ids begin[k]..stop[k] of each entity in a row, where each entity's run starts in that
+    row, and the entity each belongs to."""
+    group = np.repeat(np.arange(len(begin)), stop - begin)
+    first = np.searchsorted(group, np.arange(len(begin)))
+    return begin[group] + np.arange(len(group)) - first[group], first, group
