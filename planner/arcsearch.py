@@ -3,11 +3,14 @@
 A search state is a corner's arc with the sense of travel and the progress where the path met it (the
 start is a state of radius zero). Its candidate successors are the tangents that leave the arc at a later
 progress, within the free part of the arc the state is on, towards every other corner's arc in either
-sense and towards the goal; their key is the cost so far, the arc, the tangent and the straight line
-to the goal. As in ``planner.search``, candidates are tested for clearance lazily in key order, in
-growing batches. A new arrival on an arc is dropped when an earlier one on the same free part reaches
-it by hugging the arc at no more cost (it dominates); otherwise it becomes a state of its own, so the
-search is Dijkstra on the graph of tangent points and exact.
+sense and towards the goal; their key is the cost so far, the arc, the tangent and a lower bound of
+the rest: the straight line to the goal, or, once a queue reaches the tangent, the distance round a few
+chords of the nearest obstacles (``planner.barriers``, a consistent heuristic; a tangent whose bound
+is larger waits in the heap under it). As in ``planner.search``, candidates are tested for clearance
+lazily in key order, in growing batches. A new arrival on an arc is dropped when an earlier one on the
+same free part reaches it by hugging the arc at no more cost (it dominates); otherwise it becomes a
+state of its own, which leaves only before the next earlier arrival that is no dearer from there on
+(that one offers the rest already). So the search is A* on the graph of tangent points, and exact.
 
 The clearance test of a tangent: its distance to every active edge is at least the margin (less the
 tolerance), and it crosses no seal. A tangent whose corner-to-corner line is hidden by a nearby convex
@@ -190,10 +193,8 @@ def shortest_arc_path(
     tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
     tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
     tphi = np.concatenate([phi, phi, [0.0]])
-    corner_pos = pos[:n]
-    corner_x, corner_y = corner_pos[:, 0].copy(), corner_pos[:, 1].copy()
+    corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     all_targets = np.arange(len(target))
-    all_corners = np.arange(n)
     bound = goal_barriers(active, start, goal, radius).bound
     # states
     st_node: list[int] = []
@@ -251,11 +252,10 @@ def shortest_arc_path(
         out[corner] = 2 * nodes[tgt[corner]] + (sv[corner] > 0)
         return out
 
-    def _facing(node: int, s: int, a: float, hi: float, near: np.ndarray) -> np.ndarray:
-        """The corners among ``near`` whose tangent from this arc can leave within progress [a, hi]:
-        the normal towards a target's centre turns by at most asin(2r / distance) to become the
-        tangent's normal."""
-        dx, dy = corner_x[near] - pos[node, 0], corner_y[near] - pos[node, 1]
+    def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
+        """Corners whose tangent from this arc can leave within progress [a, hi]: the normal towards a
+        target's centre turns by at most asin(2r / distance) to become the tangent's normal."""
+        dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
         dist = np.hypot(dx, dy)
         theta = np.arctan2(s * dx, -s * dy)  # the direction of s * left(centre - centre)
         if s > 0:
@@ -265,14 +265,14 @@ def shortest_arc_path(
         slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(dist, 1e-300))) + 1e-6
         lo, top = a - slack, hi + slack
         keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
-        return near[keep]
+        return np.flatnonzero(keep)
 
     def candidates(state: int) -> np.ndarray:
         """The targets of a state: every corner in both senses (those its arc faces) and the goal."""
         node = st_node[state]
         if node >= n:
             return all_targets
-        near = _facing(node, st_sense[state], st_arrive[state], st_until[state], all_corners)
+        near = _facing(node, st_sense[state], st_arrive[state], st_until[state])
         return np.concatenate([near, near + n, [2 * n]])
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
