@@ -34,6 +34,7 @@ from planner.visibility import RING_GROWTH, Active
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -195,7 +196,7 @@ def shortest_arc_path(
     tphi = np.concatenate([phi, phi, [0.0]])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     all_targets = np.arange(len(target))
-    bound = goal_barriers(active, start, goal, radius).bound
+    barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
     st_sense: list[int] = []
@@ -362,11 +363,21 @@ def shortest_arc_path(
         heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
 
     def key_of(queue: _Queue, k: int) -> float:
-        """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on."""
+        """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
+
+        A short search (fewer than BARRIERS_AFTER states) keeps the straight-line keys: the barriers
+        would cost more than they save. Turning them on later keeps the search exact: the states
+        settled so far have their shortest costs, and from then on every tangent is taken in order of
+        its barrier key.
+        """
+        if not barriers:
+            if len(st_node) < BARRIERS_AFTER:
+                return float(queue.keys[k])
+            barriers.append(goal_barriers(active, start, goal, radius).bound)
         if np.isnan(queue.bounded[k]):
             idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
             idx = idx[np.isnan(queue.bounded[idx])]
-            queue.bounded[idx] = np.maximum(queue.keys[idx], queue.cost[idx] + bound(queue.tv[idx]))
+            queue.bounded[idx] = np.maximum(queue.keys[idx], queue.cost[idx] + barriers[0](queue.tv[idx]))
         return float(queue.bounded[k])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
