@@ -15,6 +15,7 @@ import shapely
 from shapely.geometry import LineString, Point, box
 
 import planner
+import planner.arcsearch
 from planner.barriers import goal_barriers
 from planner.clearance import ArcMap
 from planner.esovg import iterate
@@ -133,3 +134,18 @@ def test_blunted_tips_take_the_obstacles_beside_start_and_goal():
                     search=search, meeting=meeting, reach=0.0, tip=0.25)  # fmt: skip
     assert plain.certified and blunt.certified
     assert masks[0].tolist() == [False, False] and masks[1].tolist() == [True, False]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_lengths_do_not_depend_on_when_the_barriers_start(seed, monkeypatch):
+    """Keys take the barriers' bound after a few settled states; from the first state, from the third
+    or never, the search finds the same exact length."""
+    rng = np.random.default_rng(20 + seed)
+    polys = random_field(rng, 16, size=150.0)
+    start, goal, margin = (-10.0, -10.0), (160.0, 160.0), float(rng.uniform(1.0, 3.0))
+    lengths = []
+    for after in (0, 3, 10**9):
+        monkeypatch.setattr(planner.arcsearch, "BARRIERS_AFTER", after)
+        lengths.append(planner.plan(start, goal, polys, margin=margin, corner_error=ERROR).length)
+    assert lengths[0] == pytest.approx(lengths[2], rel=1e-9)
+    assert lengths[1] == pytest.approx(lengths[2], rel=1e-9)
