@@ -3,11 +3,14 @@
 A search state is a corner's arc with the sense of travel and the progress where the path met it (the
 start is a state of radius zero). Its candidate successors are the tangents that leave the arc at a later
 progress, within the free part of the arc the state is on, towards every other corner's arc in either
-sense and towards the goal; their key is the cost so far, the arc, the tangent and the straight line
-to the goal. As in ``planner.search``, candidates are tested for clearance lazily in key order, in
-growing batches. A new arrival on an arc is dropped when an earlier one on the same free part reaches
-it by hugging the arc at no more cost (it dominates); otherwise it becomes a state of its own, so the
-search is Dijkstra on the graph of tangent points and exact.
+sense and towards the goal; their key is the cost so far, the arc, the tangent and a lower bound of
+the rest: the straight line to the goal, or, once a queue reaches the tangent, the distance round a few
+chords of the nearest obstacles (``planner.barriers``, a consistent heuristic; a tangent whose bound
+is larger waits in the heap under it). As in ``planner.search``, candidates are tested for clearance
+lazily in key order, in growing batches. A new arrival on an arc is dropped when an earlier one on the
+same free part reaches it by hugging the arc at no more cost (it dominates); otherwise it becomes a
+state of its own, which leaves only before the next earlier arrival that is no dearer from there on
+(that one offers the rest already). So the search is A* on the graph of tangent points, and exact.
 
 The clearance test of a tangent: its distance to every active edge is at least the margin (less the
 tolerance), and it crosses no seal. A tangent whose corner-to-corner line is hidden by a nearby convex
@@ -25,11 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
+from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
 from planner.visibility import RING_GROWTH, Active
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -57,13 +62,14 @@ class ArcPath:
 class _Queue:
     """The candidate tangents leaving one state, in key order, with their cached clearance."""
 
-    __slots__ = ("arrive", "batch", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense", "status",
-                 "target", "tu", "tv")  # fmt: skip
+    __slots__ = ("arrive", "batch", "bounded", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense",
+                 "state", "status", "target", "tu", "tv")  # fmt: skip
 
     def __init__(self, order: np.ndarray, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
             setattr(self, name, values[order] if name not in ("chunk_order", "chunk_dist") else values)
         self.status = np.full(len(order), UNKNOWN, dtype=np.int8)
+        self.bounded = np.full(len(order), np.nan)
         self.batch = FIRST_BATCH
 
 
@@ -188,7 +194,9 @@ def shortest_arc_path(
     tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
     tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
     tphi = np.concatenate([phi, phi, [0.0]])
-    goal_x, goal_y = float(goal[0]), float(goal[1])
+    corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
+    all_targets = np.arange(len(target))
+    barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
     st_sense: list[int] = []
@@ -197,13 +205,16 @@ def shortest_arc_path(
     st_parent: list[int] = []
     st_leave: list[float] = []  # progress on the parent's arc where the tangent to this state leaves
     st_points: list[tuple[np.ndarray, np.ndarray]] = []
+    st_until: list[float] = []  # the last progress at which a tangent may leave this state
     arrivals: dict[tuple[int, int], list[tuple[float, float, float]]] = {}  # (node, sense) -> (a, g, hi)
     first_a = np.full(2 * n + 1, np.nan)  # the last slot stands for the goal, never settled
     first_g = np.full(2 * n + 1, np.nan)
     first_hi = np.full(2 * n + 1, np.nan)
-    queues: dict[int, _Queue] = {}
-    heap: list[tuple[float, int, int, int]] = []
+    queues: list[_Queue] = []
+    chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
+    tol = active.tol
 
     def span(node: int, s: int, a: float) -> tuple[float, float]:
         """The free part (lo, hi) of the arc, in the state's own progress, holding progress a."""
@@ -220,15 +231,18 @@ def shortest_arc_path(
 
     def dominated(node: int, s: int, a: float, g: float) -> bool:
         for a1, g1, hi1 in arrivals.get((node, s), ()):
-            if (
-                a1 <= a + ANGLE_TOL
-                and a <= hi1 + ANGLE_TOL
-                and g1 + radius * max(a - a1, 0.0) <= g + active.tol
-            ):
+            if a1 <= a + ANGLE_TOL and a <= hi1 + ANGLE_TOL and g1 + radius * max(a - a1, 0.0) <= g + tol:
                 return True
         return False
 
-    all_targets = np.arange(len(target))
+    def until(node: int, s: int, a: float, g: float, hi: float) -> float:
+        """The last progress worth leaving from: where an earlier arrival further along the same free
+        part reaches the arc at no more cost, everything it offers from there on it offers already."""
+        last = hi
+        for a1, g1, hi1 in arrivals.get((node, s), ()):
+            if a < a1 <= hi + ANGLE_TOL and hi1 == hi and g1 - radius * a1 <= g - radius * a + tol:
+                last = min(last, a1)
+        return last
 
     def _key(node: int, s: int) -> int:
         return arc_key(int(nodes[node]), s) if node < n else -1
@@ -239,12 +253,10 @@ def shortest_arc_path(
         out[corner] = 2 * nodes[tgt[corner]] + (sv[corner] > 0)
         return out
 
-    corner_pos = pos[:n]
-
     def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
-        """Targets whose tangent from this arc can leave within progress [a, hi]: the normal towards a
+        """Corners whose tangent from this arc can leave within progress [a, hi]: the normal towards a
         target's centre turns by at most asin(2r / distance) to become the tangent's normal."""
-        dx, dy = corner_pos[:, 0] - pos[node, 0], corner_pos[:, 1] - pos[node, 1]
+        dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
         dist = np.hypot(dx, dy)
         theta = np.arctan2(s * dx, -s * dy)  # the direction of s * left(centre - centre)
         if s > 0:
@@ -254,7 +266,14 @@ def shortest_arc_path(
         slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(dist, 1e-300))) + 1e-6
         lo, top = a - slack, hi + slack
         keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
-        near = np.flatnonzero(keep)
+        return np.flatnonzero(keep)
+
+    def candidates(state: int) -> np.ndarray:
+        """The targets of a state: every corner in both senses (those its arc faces) and the goal."""
+        node = st_node[state]
+        if node >= n:
+            return all_targets
+        near = _facing(node, st_sense[state], st_arrive[state], st_until[state])
         return np.concatenate([near, near + n, [2 * n]])
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
@@ -267,18 +286,28 @@ def shortest_arc_path(
         st_leave.append(leave)
         st_points.append(pts)
         hi = span(node, s, a)[1]
+        st_until.append(until(node, s, a, g, hi) if node < n else hi)
         if node < n:
             arrivals.setdefault((node, s), []).append((a, g, hi))
             slot = node if s > 0 else node + n
             if np.isnan(first_a[slot]):
                 first_a[slot], first_g[slot], first_hi[slot] = a, g, hi
+        expand(state)
+
+    def expand(state: int) -> None:
+        """Queue the tangents leaving a state, in key order."""
+        sel = candidates(state)
+        if not len(sel):
+            return
+        node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
         cu = pos[node]
-        sel = all_targets if node >= n else _facing(node, s, a, hi)
+        tgt, sv = target[sel], sense[sel]
         ok, d, length, tu, tv = tangents(cu, s * radius, target_pos[sel], target_r[sel])
-        ok &= target[sel] != node
+        ok &= tgt != node
         leave_at = np.zeros(len(sel))
         if node < n:
             # leave within the free part of this arc, no earlier than the arrival
+            hi = st_until[state]
             nux, nuy = -s * d[:, 1], s * d[:, 0]
             ix, iy, ox, oy = n_in[node, 0], n_in[node, 1], n_out[node, 0], n_out[node, 1]
             if s > 0:
@@ -287,52 +316,69 @@ def shortest_arc_path(
                 pu = np.arctan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
             ok &= (pu >= a - ANGLE_TOL) & (pu <= hi + ANGLE_TOL)
             leave_at = np.clip(pu, a, max(hi, a))
-        k = np.flatnonzero(ok)  # local to sel
-        ids = sel[k]
         # arrive within the target's arc
-        at = target[ids] < n
-        sv = sense[ids]
-        nv = sv[:, None] * np.column_stack([-d[k, 1], d[k, 0]])
-        pv = progress(nv, tin[ids], tout[ids], sv)
-        lim = tphi[ids]
-        inside = ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
-        k, ids, pv, at, lim = k[inside], ids[inside], pv[inside], at[inside], lim[inside]
+        at = tgt < n
+        nv = sv[:, None] * np.column_stack([-d[:, 1], d[:, 0]])
+        pv = progress(nv, tin[sel], tout[sel], sv)
+        lim = tphi[sel]
+        ok &= ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
         arrive = np.where(at, np.clip(pv, 0.0, lim), 0.0)
-        cost = g + radius * (leave_at[k] - a) + length[k]
+        cost = g + radius * (leave_at - a) + length
         # dominated by the first arrival on the same free part of the target's arc
-        slot = np.where(sense[ids] > 0, target[ids], target[ids] + n)
-        slot[~at] = 2 * n
+        slot = np.where(at, np.where(sv > 0, tgt, tgt + n), 2 * n)
         fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
-        beaten = at & (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
-        beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + active.tol
-        k, ids, arrive, cost = k[~beaten], ids[~beaten], arrive[~beaten], cost[~beaten]
-        if not len(ids):
+        beaten = (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
+        beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
+        k = np.flatnonzero(ok & ~(beaten & at))  # local to sel
+        if not len(k):
             return
-        chunk_order, chunk_dist = active.chunks_by_distance(cu)
+        ids, arrive, cost = sel[k], arrive[k], cost[k]
+        if node not in chunks:
+            chunks[node] = active.chunks_by_distance(cu)
+        chunk_order, chunk_dist = chunks[node]
         own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-        uniq, back = np.unique(target[ids], return_inverse=True)
-        ends = pos[uniq]
-        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(*(ends - cu).T))[back.reshape(-1)]
+        ends = target_pos[ids]
+        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
         k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
         if not len(ids):
             return
-        hx, hy = tv[k, 0] - goal_x, tv[k, 1] - goal_y
-        keys = cost + np.hypot(hx, hy)
+        keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
-        queues[state] = _Queue(
-            order,
-            keys=keys,
-            target=target[ids],
-            sense=sense[ids].astype(np.int8),
-            arrive=arrive,
-            leave=leave_at[k],
-            cost=cost,
-            tu=tu[k],
-            tv=tv[k],
-            chunk_order=chunk_order,
-            chunk_dist=chunk_dist,
+        queues.append(
+            _Queue(
+                order,
+                keys=keys,
+                target=target[ids],
+                sense=sense[ids].astype(np.int8),
+                arrive=arrive,
+                leave=leave_at[k],
+                cost=cost,
+                tu=tu[k],
+                tv=tv[k],
+                chunk_order=chunk_order,
+                chunk_dist=chunk_dist,
+            )
         )
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), state, 0))
+        queues[-1].state = state
+        heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
+
+    def key_of(queue: _Queue, k: int) -> float:
+        """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
+
+        A short search (fewer than BARRIERS_AFTER states) keeps the straight-line keys: the barriers
+        would cost more than they save. Turning them on later keeps the search exact: the states
+        settled so far have their shortest costs, and from then on every tangent is taken in order of
+        its barrier key.
+        """
+        if not barriers:
+            if len(st_node) < BARRIERS_AFTER:
+                return float(queue.keys[k])
+            barriers.append(goal_barriers(active, start, goal, radius).bound)
+        if np.isnan(queue.bounded[k]):
+            idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
+            idx = idx[np.isnan(queue.bounded[idx])]
+            queue.bounded[idx] = np.maximum(queue.keys[idx], queue.cost[idx] + barriers[0](queue.tv[idx]))
+        return float(queue.bounded[k])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
@@ -373,26 +419,36 @@ def shortest_arc_path(
 
     settle(s_id, 0, 0.0, 0.0, -1, 0.0, (start, start))
     while heap:
-        _, _, state, k = heapq.heappop(heap)
-        queue = queues[state]
+        # a queue's walk (index k >= 0) takes its tangents in order of their straight-line keys; a
+        # tangent whose barrier key is larger waits in the heap under that key (index -1 - k)
+        _, _, qid, k = heapq.heappop(heap)
+        queue = queues[qid]
+        state = queue.state
         size = len(queue.keys)
+        walk = k >= 0
+        k = k if walk else -1 - k
         found = -1
         while True:
             x, sx = int(queue.target[k]), int(queue.sense[k])
             fresh = x == g_id or not dominated(x, sx, float(queue.arrive[k]), float(queue.cost[k]))
+            if fresh and walk:
+                key = key_of(queue, k)
+                if heap and key > heap[0][0]:
+                    heapq.heappush(heap, (key, next(counter), qid, -1 - k))
+                    fresh = False
             if fresh and status_of(state, queue, k) == CLEAR:
                 found = k
                 break
             k += 1
-            if k == size:
+            if k == size or not walk:
                 break
             if heap and queue.keys[k] > heap[0][0]:
-                heapq.heappush(heap, (float(queue.keys[k]), next(counter), state, k))
+                heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
                 break
         if found < 0:
             continue
-        if k + 1 < size:
-            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), state, k + 1))
+        if walk and k + 1 < size:
+            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), qid, k + 1))
         pts = (queue.tu[k], queue.tv[k])
         if x == g_id:
             return trace(state, float(queue.leave[k]), pts, float(queue.cost[k]))

@@ -1,0 +1,120 @@
+"""A lower bound of the distance to the goal that sees the largest obstacles: chords as barriers.
+
+A path keeping the margin never enters an obstacle grown by the margin, so it never crosses the chord
+between the two points where the tangents from the goal (or from the start) touch a convex grown
+obstacle. The shortest way from a point x to the goal in the plane less a few such chords bends only at
+their ends (a small visibility graph, solved once per search): it is at most the true distance and, as
+the geodesic distance of a larger free space, changes along any path by no more than the path's length.
+So it is a consistent A* heuristic (the search stays exact, every state settled at its first arrival). The
+barriers are the active convex obstacles that cover the widest angles seen from the goal (the chords
+that bound the last part of every path) and from the start (the first part).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.visibility import Active
+
+BARRIERS = 8  # chords from the obstacles seen widest from the goal, and as many from the start
+SHRINK = 1e-6  # the chords' margin shrunk by this share (and the tolerance): inside the grown obstacle
+
+
+@dataclass(frozen=True, slots=True)
+class Barriers:
+    """Chords p[k]-q[k] (K, 2) and, for their ends (p then q) and the goal last, the distance to the goal
+    in the plane less the chords."""
+
+    p: np.ndarray
+    q: np.ndarray
+    ends: np.ndarray  # (2K + 1, 2)
+    to_goal: np.ndarray  # (2K + 1,)
+
+    def bound(self, x: np.ndarray) -> np.ndarray:
+        """For each row of x: a lower bound of the shortest path from there to the goal."""
+        seen = self._open(x, self.ends)
+        via = np.hypot(x[:, None, 0] - self.ends[None, :, 0], x[:, None, 1] - self.ends[None, :, 1])
+        return np.where(seen, via + self.to_goal, np.inf).min(axis=1)
+
+    def _open(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(len(a), len(b)): True where segment a[i]-b[j] properly crosses no chord."""
+        if not len(self.p):
+            return np.ones((len(a), len(b)), dtype=bool)
+        ax, ay = a[:, None, None, 0], a[:, None, None, 1]
+        bx, by = b[None, :, None, 0], b[None, :, None, 1]
+        px, py, qx, qy = self.p[:, 0], self.p[:, 1], self.q[:, 0], self.q[:, 1]
+        ux, uy = bx - ax, by - ay
+        o1 = ux * (py - ay) - uy * (px - ax)
+        o2 = ux * (qy - ay) - uy * (qx - ax)
+        vx, vy = qx - px, qy - py
+        o3 = vx * (ay - py) - vy * (ax - px)
+        o4 = vx * (by - py) - vy * (bx - px)
+        return ~((o1 * o2 < 0.0) & (o3 * o4 < 0.0)).any(axis=2)
+
+
+def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: float) -> Barriers:
+    """The chords of the BARRIERS active convex obstacles (grown by ``radius``) that cover the widest
+    angles seen from the goal and of as many seen from the start, and the distances from their ends to
+    the goal."""
+    p_goal, q_goal = _chords(active, goal, radius, BARRIERS)
+    p_start, q_start = _chords(active, start, radius, BARRIERS)
+    p, q = np.concatenate([p_goal, p_start]), np.concatenate([q_goal, q_start])
+    ends = np.concatenate([p, q, goal[None, :]])
+    chords = Barriers(p, q, ends, np.zeros(len(ends)))
+    seen = chords._open(ends, ends)
+    step = np.hypot(ends[:, None, 0] - ends[None, :, 0], ends[:, None, 1] - ends[None, :, 1])
+    step = np.where(seen, step, np.inf)
+    # shortest distances to the goal over the ends: min-plus relaxation until nothing changes (a path
+    # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes)
+    dist = step[:, -1].copy()
+    dist[-1] = 0.0
+    for _ in range(len(ends)):
+        better = np.minimum(dist, (step + dist[None, :]).min(axis=1))
+        if np.array_equal(better, dist):
+            break
+        dist = better
+    return Barriers(p, q, ends, dist)
+
+
+def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ends of the chords between the tangent points from ``eye`` of the ``count`` grown convex obstacles
+    that cover the widest angles seen from there."""
+    scene = active.scene
+    r = radius * (1.0 - SHRINK) - 4.0 * active.tol
+    ents = np.flatnonzero(active.entity_mask[:-1] & scene.convex[:-1])
+    empty = np.zeros((0, 2))
+    if not len(ents) or r <= 0.0 or count <= 0:
+        return empty, empty
+    verts, first, group = _ring_vertices(scene.entity_start[ents], scene.entity_stop[ents])
+    rel = scene.vertex[verts] - eye
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    # directions measured from each obstacle's first vertex (an obstacle spans less than half a turn)
+    base = np.arctan2(rel[first, 1], rel[first, 0])
+    turn = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - base[group])))
+    half = np.arcsin(np.minimum(1.0, r / np.maximum(dist, 1e-300)))
+    hi, lo = turn + half, turn - half
+    top, bottom = np.maximum.reduceat(hi, first), np.minimum.reduceat(lo, first)
+    fine = (np.minimum.reduceat(dist, first) > r) & (top - bottom < np.pi - 1e-6)
+    ends = []
+    for extreme, values in ((top, hi), (bottom, lo)):
+        at = np.flatnonzero(values == extreme[group])
+        _, once = np.unique(group[at], return_index=True)
+        vertex = at[once]  # per obstacle, the vertex whose margin circle the tangent touches
+        turn_to = base + extreme
+        reach = np.sqrt(np.maximum(dist[vertex] ** 2 - r * r, 0.0))
+        ends.append(eye + reach[:, None] * np.column_stack([np.cos(turn_to), np.sin(turn_to)]))
+    p, q = ends
+    width = np.where(fine & (np.hypot(*(q - p).T) > 0.0), top - bottom, -1.0)
+    pick = np.argsort(-width, kind="stable")[:count]
+    pick = pick[width[pick] > 0.0]
+    return p[pick], q[pick]
+
+
+def _ring_vertices(begin: np.ndarray, stop: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The vertex ids begin[k]..stop[k] of each entity in a row, where each entity's run starts in that
+    row, and the entity each belongs to."""
+    group = np.repeat(np.arange(len(begin)), stop - begin)
+    first = np.searchsorted(group, np.arange(len(begin)))
+    return begin[group] + np.arange(len(group)) - first[group], first, group
