@@ -6,11 +6,16 @@ one that crosses an edge of entity e in every search that includes e), and one f
 entities is clear in every search over fewer. Searches over subsets of the entities (the ESOVG rounds)
 reuse exactly those facts and test the rest. Start and goal are never kept (each query has its own).
 A kept status is the one the test would give again, so the memo never changes a result.
+
+A corner that searches over the same entity subset settle a second time is worth knowing fully: that
+search tests all its candidates at once and keeps the visible ones (``Neighbours``), and every later
+search settles it by filtering that short list instead of every corner of the map.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,6 +25,17 @@ Test = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 MAX_CELLS = 20_000_000  # kept statuses over all rows (7 bytes each), so a huge map stays bounded
 MAX_MASKS = 64  # distinct entity subsets remembered (each search compares its own with all of them)
+MAX_NEIGHBOURS = 4_000_000  # kept neighbours over all corners and subsets (16 bytes each)
+
+
+@dataclass(frozen=True, slots=True)
+class Neighbours:
+    """Every visible corner a search may go on to from one corner, in searches over one entity subset:
+    the corners whose segment from it is tangent at both ends and clear (indices into that search's
+    nodes, ascending), and the segment lengths."""
+
+    ids: np.ndarray
+    length: np.ndarray
 
 
 class VisibilityMemo:
@@ -32,6 +48,8 @@ class VisibilityMemo:
         self._max_rows = max(1, MAX_CELLS // max(1, len(nodes)))
         self._masks: list[np.ndarray] = []
         self._mask_ids: dict[bytes, int] = {}
+        self._neighbours: dict[tuple[int, int], Neighbours | None] = {}  # None: settled once, not learned
+        self._neighbour_entries = 0
 
     def __getstate__(self) -> np.ndarray:
         """What the memo has learned is no part of the map's value: it pickles (and copies) empty."""
@@ -84,6 +102,30 @@ class MemoView:
         part[blocked] = BLOCKED
         out[known] = part
         return out
+
+    def neighbours(self, v: int) -> Neighbours | None:
+        """The visible neighbours kept for corner ``v`` in searches over this entity subset, if any."""
+        return self._memo._neighbours.get((self._id, v))
+
+    def settled_before(self, v: int) -> bool:
+        """Whether a search over this entity subset settled corner ``v`` before (and note that one has
+        now), so a search can learn all of a corner's neighbours once it is met again."""
+        memo = self._memo
+        if v < 0 or self._id < 0 or memo._neighbour_entries >= MAX_NEIGHBOURS:
+            return False
+        key = (self._id, v)
+        if key in memo._neighbours:
+            return True
+        memo._neighbours[key] = None
+        memo._neighbour_entries += 1
+        return False
+
+    def keep_neighbours(self, v: int, row: Neighbours) -> None:
+        """Keep corner ``v``'s visible neighbours (while the memo has room)."""
+        memo = self._memo
+        if v >= 0 and self._id >= 0 and memo._neighbour_entries + len(row.ids) <= MAX_NEIGHBOURS:
+            memo._neighbours[(self._id, v)] = row
+            memo._neighbour_entries += len(row.ids)
 
     def store(self, v: int, ends: np.ndarray, status: np.ndarray, blocker: np.ndarray) -> None:
         """Keep the VISIBLE and BLOCKED answers of this search (``blocker`` -1 where not known)."""

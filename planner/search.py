@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from planner.memo import MemoView, answer
+from planner.memo import MemoView, Neighbours, answer
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
 
 FIRST_BATCH = 8
@@ -33,16 +33,23 @@ def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np
 
 
 class _Queue:
-    """The candidate successors of one settled node, in key order, with cached visibility."""
+    """The candidate successors of one settled node, in key order, with cached visibility (statuses
+    known from the start when the node's visible neighbours were kept), and the active chunks sorted
+    by distance from the node (made when first needed)."""
 
-    __slots__ = ("batch", "chunk_dist", "chunk_order", "ids", "keys", "status")
+    __slots__ = ("batch", "chunks", "ids", "keys", "status")
 
-    def __init__(self, keys: np.ndarray, ids: np.ndarray, chunk_order: np.ndarray, chunk_dist: np.ndarray):
+    def __init__(
+        self,
+        keys: np.ndarray,
+        ids: np.ndarray,
+        status: np.ndarray,
+        chunks: tuple[np.ndarray, np.ndarray] | None,
+    ):
         self.keys = keys
         self.ids = ids
-        self.status = np.full(len(ids), UNKNOWN, dtype=np.int8)
-        self.chunk_order = chunk_order
-        self.chunk_dist = chunk_dist
+        self.status = status
+        self.chunks = chunks
         self.batch = FIRST_BATCH
 
 
@@ -83,49 +90,110 @@ def shortest_path(
     counter = itertools.count()
     queues: dict[int, _Queue] = {}
 
-    def settle(v: int, dist: float, via: int) -> None:
-        settled[v] = True
-        g[v] = dist
-        parent[v] = via
-        a = pos[v]
-        ax, ay = float(a[0]), float(a[1])
+    def candidates(v: int, ax: float, ay: float, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The corners whose segment from node v is tangent at both ends, leaving out ``skip``, and
+        their distances from v (for every corner)."""
         rx, ry = xs - ax, ys - ay
         dist_to = np.hypot(rx, ry)
         band = tol * dist_to
         # tangent at the candidate: its ring neighbours not on opposite sides of the line
         cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
-        cand &= ~settled[:n]
-        goal_ok = True
+        if skip is not None:
+            cand &= ~skip
         if v < n:
-            # tangent at v, and taut: the path bends only around v's own corner
+            # and tangent at v
             pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
             nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
             cand &= _not_opposite(rx * pay - ry * pax, rx * nay - ry * nax, band)
-            gx, gy = goal_x - ax, goal_y - ay
-            glen = math.hypot(gx, gy)
-            g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
-            goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
-            if via >= 0:
-                dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
-                din_len = math.hypot(dx, dy)
-                side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
-                if abs(side) > tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
-                    sign = 1.0 if side > 0 else -1.0
-                    cand &= (dx * ry - dy * rx) * sign >= -tol * din_len * dist_to
-                    goal_ok = goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
         cand &= dist_to > 0.0
-        ids = np.flatnonzero(cand)
+        return np.flatnonzero(cand), dist_to
+
+    def unshadowed(v: int, ids: np.ndarray, dist_to: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``ids`` without those a nearby convex obstacle hides from v, and v's chunk order."""
+        a = pos[v]
         chunk_order, chunk_dist = active.chunks_by_distance(a)
         own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-        ids = ids[~active.shadowed(a, own, chunk_order, pos[ids], dist_to[ids])]
-        keys = dist + dist_to[ids] + h[ids]
+        return ids[~active.shadowed(a, own, chunk_order, pos[ids], dist_to[ids])], chunk_order, chunk_dist
+
+    def learn_all(v: int) -> Neighbours:
+        """Every visible candidate of corner v (settled or not), tested at once and kept in the memo."""
+        assert memo is not None
+        a = pos[v]
+        ids, dist_to = candidates(v, float(a[0]), float(a[1]), None)
+        ids, chunk_order, chunk_dist = unshadowed(v, ids, dist_to)
+        a_id = int(vid[v])
+
+        def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            blocker = np.empty(len(sel), dtype=np.intp)
+            ends = ids[sel]
+            return active.fan_status(a, a_id, pos[ends], vid[ends], chunk_order, chunk_dist, blocker), blocker
+
+        status = answer(memo, a_id, vid[ids], test)
+        for k in np.flatnonzero(status == DEGENERATE):
+            status[k] = VISIBLE if active.exact_visible(a, pos[ids[k]]) else BLOCKED
+        memo.store(a_id, vid[ids], status, np.full(len(ids), -1))
+        ids = ids[status == VISIBLE]
+        row = Neighbours(ids, dist_to[ids])
+        memo.keep_neighbours(a_id, row)
+        return row
+
+    def bends(v: int, via: int, ids: np.ndarray, length: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        """Which of ``ids`` keep the path taut at v (None: all) — it bends only around v's own corner —
+        and whether the goal is tangent at v and does."""
+        if v >= n:
+            return None, True
+        ax, ay = float(pos[v, 0]), float(pos[v, 1])
+        gx, gy = goal_x - ax, goal_y - ay
+        glen = math.hypot(gx, gy)
+        pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
+        nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
+        g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
+        goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
+        if via < 0:
+            return None, goal_ok
+        dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
+        din_len = math.hypot(dx, dy)
+        side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
+        if abs(side) <= tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
+            return None, goal_ok
+        sign = 1.0 if side > 0 else -1.0
+        rx, ry = xs[ids] - ax, ys[ids] - ay
+        taut = (dx * ry - dy * rx) * sign >= -tol * din_len * length
+        return taut, goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
+
+    def settle(v: int, dist: float, via: int) -> None:
+        settled[v] = True
+        g[v] = dist
+        parent[v] = via
+        a = pos[v]
+        row = None
+        if memo is not None and v < n:
+            row = memo.neighbours(int(vid[v]))
+            if row is None and memo.settled_before(int(vid[v])):
+                row = learn_all(v)
+        chunks: tuple[np.ndarray, np.ndarray] | None = None
+        if row is not None:
+            ids, length = row.ids, row.length
+            taut, goal_ok = bends(v, via, ids, length)
+            keep = ~settled[ids] if taut is None else ~settled[ids] & taut
+            ids, length = ids[keep], length[keep]
+            status = np.full(len(ids), VISIBLE, dtype=np.int8)
+        else:
+            ids, dist_to = candidates(v, float(a[0]), float(a[1]), settled[:n])
+            taut, goal_ok = bends(v, via, ids, dist_to[ids])
+            ids, chunk_order, chunk_dist = unshadowed(v, ids if taut is None else ids[taut], dist_to)
+            chunks = (chunk_order, chunk_dist)
+            length = dist_to[ids]
+            status = np.full(len(ids), UNKNOWN, dtype=np.int8)
+        keys = dist + length + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
+            status = np.append(status, np.int8(UNKNOWN))
         if not len(ids):
             return
         order = np.argsort(keys, kind="stable")
-        queues[v] = _Queue(keys[order], ids[order], chunk_order, chunk_dist)
+        queues[v] = _Queue(keys[order], ids[order], status[order], chunks)
         heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
 
     def status_of(v: int, queue: _Queue, k: int) -> int:
@@ -135,11 +203,14 @@ def shortest_path(
             span = np.union1d(span, [k])
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             a_id, ends = int(vid[v]), queue.ids[span]
+            if queue.chunks is None:
+                queue.chunks = active.chunks_by_distance(pos[v])
+            chunk_order, chunk_dist = queue.chunks
 
             def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 blocker = np.empty(len(sel), dtype=np.intp)
                 found = active.fan_status(
-                    pos[v], a_id, pos[ends[sel]], vid[ends[sel]], queue.chunk_order, queue.chunk_dist, blocker
+                    pos[v], a_id, pos[ends[sel]], vid[ends[sel]], chunk_order, chunk_dist, blocker
                 )
                 return found, blocker
 
