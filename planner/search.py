@@ -137,6 +137,20 @@ def shortest_path(
         memo.keep_neighbours(a_id, row)
         return row
 
+    goal_status: list[np.ndarray] = []
+
+    def to_goal(v: int) -> np.int8:
+        """The status of the segment from corner v to the goal: the first call tests, from the goal, every
+        corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
+        if not goal_status:
+            ids, dist_to = candidates(g_id, goal_x, goal_y, None)
+            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to)
+            table = np.full(n, BLOCKED, dtype=np.int8)
+            if len(seen):
+                table[seen] = active.fan_status(goal, -1, pos[seen], vid[seen], chunk_order, chunk_dist)
+            goal_status.append(table)
+        return goal_status[0][v]
+
     def bends(v: int, via: int, ids: np.ndarray, length: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """Which of ``ids`` keep the path taut at v (None: all) — it bends only around v's own corner —
         and whether the goal is tangent at v and does."""
@@ -189,7 +203,7 @@ def shortest_path(
         if goal_ok:
             ids = np.append(ids, g_id)
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
-            status = np.append(status, np.int8(UNKNOWN))
+            status = np.append(status, to_goal(v) if v < n else np.int8(UNKNOWN))
         if not len(ids):
             return
         order = np.argsort(keys, kind="stable")
