@@ -25,7 +25,7 @@ Test = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 MAX_CELLS = 20_000_000  # kept statuses over all rows (7 bytes each), so a huge map stays bounded
 MAX_MASKS = 64  # distinct entity subsets remembered (each search compares its own with all of them)
-MAX_NEIGHBOURS = 4_000_000  # kept neighbours over all corners and subsets (16 bytes each)
+MAX_NEIGHBOURS = 4_000_000  # corners noted and neighbours kept, over all subsets (16 bytes a neighbour)
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,11 +121,14 @@ class MemoView:
         return False
 
     def keep_neighbours(self, v: int, row: Neighbours) -> None:
-        """Keep corner ``v``'s visible neighbours (while the memo has room)."""
+        """Keep corner ``v``'s visible neighbours (while the memo has room; each corner noted counts as
+        one entry, and its neighbours one each)."""
         memo = self._memo
-        if v >= 0 and self._id >= 0 and memo._neighbour_entries + len(row.ids) <= MAX_NEIGHBOURS:
-            memo._neighbours[(self._id, v)] = row
-            memo._neighbour_entries += len(row.ids)
+        key = (self._id, v)
+        grow = len(row.ids) + (key not in memo._neighbours)
+        if v >= 0 and self._id >= 0 and memo._neighbour_entries + grow <= MAX_NEIGHBOURS:
+            memo._neighbours[key] = row
+            memo._neighbour_entries += grow
 
     def store(self, v: int, ends: np.ndarray, status: np.ndarray, blocker: np.ndarray) -> None:
         """Keep the VISIBLE and BLOCKED answers of this search (``blocker`` -1 where not known)."""

@@ -9,6 +9,7 @@ import pytest
 
 import planner
 import planner.esovg
+import planner.memo
 from tests.planner.scenes import random_field
 
 
@@ -44,3 +45,45 @@ def test_the_memo_pickles_empty():
     assert space._memo._rows
     copy = pickle.loads(pickle.dumps(space._memo))
     assert not copy._rows and np.array_equal(copy._nodes, space._memo._nodes)
+
+
+def _kept_rows(space):
+    return [row for row in space._memo._neighbours.values() if row is not None]
+
+
+@pytest.mark.parametrize("overlap", [False, True], ids=["apart", "merged"])
+def test_kept_neighbours_answer_as_fresh_maps_do(overlap, monkeypatch):
+    # a corner settled a second time is learned fully; the third and later searches settle it from that list
+    monkeypatch.setattr(planner.esovg, "SMALL_MAP_ENTITIES", 0)
+    rng = np.random.default_rng(11 + overlap)
+    polys = list(random_field(rng, 60, size=400.0, r=(5.0, 25.0), overlap=overlap))
+    space = planner.ConfigurationSpace(polys)
+    queries = _queries(rng, 12, 400.0)
+    fresh = {}
+    for start, goal in queries:
+        try:
+            fresh[start, goal] = planner.plan(start, goal, polys)
+        except planner.NoPathError:
+            continue
+    assert len(fresh) >= 4
+    for _ in range(3):
+        for (start, goal), expected in fresh.items():
+            assert space.plan(start, goal) == expected
+            assert space.plan(start, goal, method="vg").length == pytest.approx(expected.length, rel=1e-9)
+    rows = _kept_rows(space)
+    assert rows and sum(len(row.ids) for row in rows) > 0
+
+
+def test_kept_neighbours_stay_within_their_bound(monkeypatch):
+    monkeypatch.setattr(planner.memo, "MAX_NEIGHBOURS", 150)  # unbounded, this map keeps 279
+    rng = np.random.default_rng(3)
+    polys = list(random_field(rng, 40, size=300.0))
+    space = planner.ConfigurationSpace(polys)
+    start, goal = (-5.0, -5.0), (305.0, 305.0)
+    expected = planner.plan(start, goal, polys)
+    for _ in range(4):
+        assert space.plan(start, goal) == expected
+    memo = space._memo
+    kept = len(memo._neighbours) + sum(len(row.ids) for row in _kept_rows(space))
+    assert memo._neighbour_entries == kept <= 150
+    assert _kept_rows(space)  # some were kept before the bound was reached
