@@ -21,10 +21,12 @@ import math
 import numpy as np
 
 from planner.memo import MemoView, Neighbours, answer
-from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
+from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, Shadows, in_shadow
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+FIRST_BLOCK = 16  # candidates first checked against a node's shadows; each later block twice as many
+CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
 
 
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
@@ -35,21 +37,38 @@ def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np
 class _Queue:
     """The candidate successors of one settled node, in key order, with cached visibility (statuses
     known from the start when the node's visible neighbours were kept), and the active chunks sorted
-    by distance from the node (made when first needed)."""
+    by distance from the node (made when first needed).
 
-    __slots__ = ("batch", "chunks", "ids", "keys", "status")
+    Candidates come sorted but unchecked (``raw_*``); they join ``ids`` in growing blocks, once the
+    search reaches them, without those a nearby convex obstacle hides (``shadows``, made once).
+    """
 
-    def __init__(
-        self,
-        keys: np.ndarray,
-        ids: np.ndarray,
-        status: np.ndarray,
-        chunks: tuple[np.ndarray, np.ndarray] | None,
-    ):
-        self.keys = keys
-        self.ids = ids
-        self.status = status
-        self.chunks = chunks
+    __slots__ = (
+        "batch",
+        "block",
+        "chunks",
+        "ids",
+        "keys",
+        "raw_ids",
+        "raw_keys",
+        "raw_next",
+        "shadows",
+        "size",
+        "status",
+    )
+
+    def __init__(self, keys: np.ndarray, ids: np.ndarray, status: np.ndarray | None) -> None:
+        if status is None:  # unchecked
+            self.keys, self.ids, self.status = np.zeros(0), np.zeros(0, dtype=np.intp), np.zeros(0, np.int8)
+            self.raw_keys, self.raw_ids = keys, ids
+        else:
+            self.keys, self.ids, self.status = keys, ids, status
+            self.raw_keys, self.raw_ids = keys[:0], ids[:0]
+        self.size = len(self.ids)
+        self.raw_next = 0
+        self.block = FIRST_BLOCK
+        self.chunks: tuple[np.ndarray, np.ndarray] | None = None
+        self.shadows: Shadows | None = None
         self.batch = FIRST_BATCH
 
 
@@ -185,36 +204,87 @@ def shortest_path(
             row = memo.neighbours(int(vid[v]))
             if row is None and memo.settled_before(int(vid[v])):
                 row = learn_all(v)
-        chunks: tuple[np.ndarray, np.ndarray] | None = None
         if row is not None:
             ids, length = row.ids, row.length
             taut, goal_ok = bends(v, via, ids, length)
             keep = ~settled[ids] if taut is None else ~settled[ids] & taut
             ids, length = ids[keep], length[keep]
-            status = np.full(len(ids), VISIBLE, dtype=np.int8)
         else:
             ids, dist_to = candidates(v, float(a[0]), float(a[1]), settled[:n])
             taut, goal_ok = bends(v, via, ids, dist_to[ids])
-            ids, chunk_order, chunk_dist = unshadowed(v, ids if taut is None else ids[taut], dist_to)
-            chunks = (chunk_order, chunk_dist)
+            if taut is not None:
+                ids = ids[taut]
             length = dist_to[ids]
-            status = np.full(len(ids), UNKNOWN, dtype=np.int8)
         keys = dist + length + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
-            status = np.append(status, to_goal(v) if v < n else np.int8(UNKNOWN))
         if not len(ids):
             return
         order = np.argsort(keys, kind="stable")
-        queues[v] = _Queue(keys[order], ids[order], status[order], chunks)
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
+        ids, keys = ids[order], keys[order]
+        if row is None:
+            queues[v] = _Queue(keys, ids, None)
+        else:
+            status = np.full(len(ids), VISIBLE, dtype=np.int8)
+            if goal_ok:
+                status[ids == g_id] = to_goal(v)
+            queues[v] = _Queue(keys, ids, status)
+        heapq.heappush(heap, (float(keys[0]), next(counter), v, 0))
+
+    def unblock(v: int, queue: _Queue) -> None:
+        """Move v's next block of unchecked candidates to its queue, leaving out the ones in a shadow."""
+        a = pos[v]
+        if queue.shadows is None:
+            queue.chunks = active.chunks_by_distance(a)
+            own = int(scene.vertex_entity[vid[v]]) if v < n else -1
+            queue.shadows = active.shadows(a, own, queue.chunks[0], CASTERS)
+        begin, end = queue.raw_next, min(queue.raw_next + queue.block, len(queue.raw_ids))
+        queue.raw_next, queue.block = end, 2 * queue.block
+        ids, keys = queue.raw_ids[begin:end], queue.raw_keys[begin:end]
+        corner = ids < n
+        ends = pos[ids[corner]]
+        seen = ~corner
+        seen[corner] = ~in_shadow(queue.shadows, a, ends, np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1]))
+        ids, keys = ids[seen], keys[seen]
+        status = np.full(len(ids), UNKNOWN, dtype=np.int8)
+        goal_at = ids == g_id
+        if v < n and goal_at.any():
+            status[goal_at] = to_goal(v)
+        queue.keys = np.concatenate([queue.keys[: queue.size], keys])
+        queue.ids = np.concatenate([queue.ids[: queue.size], ids])
+        queue.status = np.concatenate([queue.status[: queue.size], status])
+        queue.size = len(queue.ids)
+
+    def walk(v: int, k: int) -> int:
+        """From entry k of v's queue, without heap traffic while it holds the smallest key: the first
+        open candidate (-1 when the queue yields to the heap or runs out)."""
+        queue = queues[v]
+        while True:
+            if k == queue.size:
+                if queue.raw_next == len(queue.raw_ids):
+                    return -1
+                key = float(queue.raw_keys[queue.raw_next])
+                if heap and key > heap[0][0]:
+                    heapq.heappush(heap, (key, next(counter), v, k))
+                    return -1
+                unblock(v, queue)
+                continue
+            key = float(queue.keys[k])
+            if heap and key > heap[0][0]:
+                heapq.heappush(heap, (key, next(counter), v, k))
+                return -1
+            x = int(queue.ids[k])
+            if not settled[x] and status_of(v, queue, k) != BLOCKED:
+                heapq.heappush(heap, (key, next(counter), v, k + 1))
+                return x
+            k += 1
 
     def status_of(v: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
-            span = np.arange(k, min(k + queue.batch, len(queue.ids)))
+            # k itself is unknown and not settled, so it stays in the span
+            span = np.arange(k, min(k + queue.batch, queue.size))
             span = span[(queue.status[span] == UNKNOWN) & ~settled[queue.ids[span]]]
-            span = np.union1d(span, [k])
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             a_id, ends = int(vid[v]), queue.ids[span]
             if queue.chunks is None:
@@ -239,25 +309,9 @@ def shortest_path(
     settle(s_id, 0.0, -1)
     while heap:
         _, _, v, k = heapq.heappop(heap)
-        queue = queues[v]
-        ids, keys, size = queue.ids, queue.keys, len(queue.ids)
-        while True:
-            # walk v's queue without heap traffic while it holds the smallest key
-            x = int(ids[k])
-            if not settled[x] and status_of(v, queue, k) != BLOCKED:
-                break
-            k += 1
-            if k == size:
-                x = -1
-                break
-            if heap and keys[k] > heap[0][0]:
-                heapq.heappush(heap, (float(keys[k]), next(counter), v, k))
-                x = -1
-                break
+        x = walk(v, k)
         if x < 0:
             continue
-        if k + 1 < size:
-            heapq.heappush(heap, (float(keys[k + 1]), next(counter), v, k + 1))
         if x == g_id:
             parent[x] = v
             path = [x]

@@ -142,6 +142,34 @@ def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count
 
 
 @dataclass(frozen=True, slots=True)
+class Shadows:
+    """The angular shadows that nearby convex obstacles cast from one node (``Active.shadows``)."""
+
+    left: np.ndarray  # (K, 2) vector from the node to each obstacle's leftmost vertex
+    right: np.ndarray  # (K, 2) and to its rightmost
+    left_len: np.ndarray  # (K,) their lengths
+    right_len: np.ndarray
+    far: np.ndarray  # (K,) beyond this distance an end inside the extent is hidden (inf: no shadow)
+
+
+def in_shadow(shadows: Shadows, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """True for each end hidden from ``a`` by one of ``shadows`` (``dist``: its distance from ``a``)."""
+    if not len(shadows.far) or not len(ends):
+        return np.zeros(len(ends), dtype=bool)
+    left, right = shadows.left, shadows.right
+    rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
+    slack = SHADOW_EPS * dist[:, None]
+    past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
+    before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
+    hidden = (
+        (past_left > slack * shadows.left_len)
+        & (before_right > slack * shadows.right_len)
+        & (dist[:, None] > shadows.far)
+    ).any(axis=1)
+    return hidden
+
+
+@dataclass(frozen=True, slots=True)
 class Active:
     """The part of a scene one search uses: a subset of the blocked regions plus the fence region."""
 
@@ -165,7 +193,12 @@ class Active:
         return order, dist[order]
 
     def shadowed(
-        self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
+        self,
+        a: np.ndarray,
+        own: int,
+        chunk_order: np.ndarray,
+        ends: np.ndarray,
+        dist: np.ndarray,
     ) -> np.ndarray:
         """True for each end that a nearby convex obstacle hides from ``a`` (so the segment is blocked).
 
@@ -173,12 +206,18 @@ class Active:
         its interior, which lies within the distance of its farthest vertex; an end beyond that, in
         that angular range, is hidden. ``own`` is the entity ``a`` lies on (-1 for none).
         """
+        return in_shadow(self.shadows(a, own, chunk_order), a, ends, dist)
+
+    def shadows(
+        self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int = SHADOW_CHUNKS
+    ) -> Shadows:
+        """The shadows that the convex obstacles of the ``chunks`` chunks nearest ``a`` cast (see
+        ``shadowed``), computed once per node and applied to its candidates as they come."""
         scene = self.scene
-        near = np.unique(self.chunk_entity[chunk_order[:SHADOW_CHUNKS]])
+        near = np.unique(self.chunk_entity[chunk_order[:chunks]])
         near = near[scene.convex[near] & (near != own)]
-        hidden = np.zeros(len(ends), dtype=bool)
-        if not len(near) or not len(ends):
-            return hidden
+        if not len(near):
+            return Shadows(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
         start, stop = scene.entity_start[near], scene.entity_stop[near]
         count = stop - start
         verts = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
@@ -195,16 +234,7 @@ class Active:
         far = np.maximum.reduceat(reach, first) + self.tol
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
         far[np.minimum.reduceat(reach, first) <= self.tol] = np.inf
-        rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
-        slack = SHADOW_EPS * dist[:, None]
-        past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
-        before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
-        hidden = (
-            (past_left > slack * np.hypot(left[:, 0], left[:, 1]))
-            & (before_right > slack * np.hypot(right[:, 0], right[:, 1]))
-            & (dist[:, None] > far)
-        ).any(axis=1)
-        return hidden
+        return Shadows(left, right, np.hypot(left[:, 0], left[:, 1]), np.hypot(right[:, 0], right[:, 1]), far)
 
     def fan_status(
         self,
