@@ -198,6 +198,13 @@ def shortest_path(
         settled[v] = True
         g[v] = dist
         parent[v] = via
+        # no candidate of v has a key below g + h (the heuristic is consistent): its queue waits till then
+        heapq.heappush(heap, (dist + float(h[v]), next(counter), v, 0))
+
+    def build(v: int) -> _Queue:
+        """v's candidates in key order: tangent at both ends, taut at v, not settled (the kept visible
+        neighbours, when the memo has them)."""
+        dist, via = float(g[v]), int(parent[v])
         a = pos[v]
         row = None
         if memo is not None and v < n:
@@ -219,18 +226,14 @@ def shortest_path(
         if goal_ok:
             ids = np.append(ids, g_id)
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
-        if not len(ids):
-            return
         order = np.argsort(keys, kind="stable")
         ids, keys = ids[order], keys[order]
         if row is None:
-            queues[v] = _Queue(keys, ids, None)
-        else:
-            status = np.full(len(ids), VISIBLE, dtype=np.int8)
-            if goal_ok:
-                status[ids == g_id] = to_goal(v)
-            queues[v] = _Queue(keys, ids, status)
-        heapq.heappush(heap, (float(keys[0]), next(counter), v, 0))
+            return _Queue(keys, ids, None)
+        status = np.full(len(ids), VISIBLE, dtype=np.int8)
+        if goal_ok:
+            status[ids == g_id] = to_goal(v)
+        return _Queue(keys, ids, status)
 
     def unblock(v: int, queue: _Queue) -> None:
         """Move v's next block of unchecked candidates to its queue, leaving out the ones in a shadow."""
@@ -259,7 +262,9 @@ def shortest_path(
     def walk(v: int, k: int) -> int:
         """From entry k of v's queue, without heap traffic while it holds the smallest key: the first
         open candidate (-1 when the queue yields to the heap or runs out)."""
-        queue = queues[v]
+        queue = queues.get(v)
+        if queue is None:
+            queue = queues[v] = build(v)
         while True:
             if k == queue.size:
                 if queue.raw_next == len(queue.raw_ids):
