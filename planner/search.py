@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from planner.memo import MemoView, Neighbours, answer
-from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, Shadows, in_shadow
+from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, Envelope, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
@@ -68,7 +68,7 @@ class _Queue:
         self.raw_next = 0
         self.block = FIRST_BLOCK
         self.chunks: tuple[np.ndarray, np.ndarray] | None = None
-        self.shadows: Shadows | None = None
+        self.shadows: Envelope | None = None
         self.batch = FIRST_BATCH
 
 
@@ -241,14 +241,14 @@ def shortest_path(
         if queue.shadows is None:
             queue.chunks = active.chunks_by_distance(a)
             own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-            queue.shadows = active.shadows(a, own, queue.chunks[0], CASTERS)
+            queue.shadows = active.envelope(a, own, queue.chunks[0], CASTERS)
         begin, end = queue.raw_next, min(queue.raw_next + queue.block, len(queue.raw_ids))
         queue.raw_next, queue.block = end, 2 * queue.block
         ids, keys = queue.raw_ids[begin:end], queue.raw_keys[begin:end]
         corner = ids < n
         ends = pos[ids[corner]]
         seen = ~corner
-        seen[corner] = ~in_shadow(queue.shadows, a, ends, np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1]))
+        seen[corner] = ~in_envelope(queue.shadows, a, ends, np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1]))
         ids, keys = ids[seen], keys[seen]
         status = np.full(len(ids), UNKNOWN, dtype=np.int8)
         goal_at = ids == g_id

@@ -142,31 +142,19 @@ def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count
 
 
 @dataclass(frozen=True, slots=True)
-class Shadows:
-    """The angular shadows that nearby convex obstacles cast from one node (``Active.shadows``)."""
+class Envelope:
+    """The shadows of nearby convex obstacles seen from one node, merged over the angle: between
+    consecutive ``breaks`` (radians, -pi first, pi last) an end farther than ``far`` is hidden."""
 
-    left: np.ndarray  # (K, 2) vector from the node to each obstacle's leftmost vertex
-    right: np.ndarray  # (K, 2) and to its rightmost
-    left_len: np.ndarray  # (K,) their lengths
-    right_len: np.ndarray
-    far: np.ndarray  # (K,) beyond this distance an end inside the extent is hidden (inf: no shadow)
+    breaks: np.ndarray  # (P + 1,) sorted
+    far: np.ndarray  # (P,) inf where no shadow falls
 
 
-def in_shadow(shadows: Shadows, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """True for each end hidden from ``a`` by one of ``shadows`` (``dist``: its distance from ``a``)."""
-    if not len(shadows.far) or not len(ends):
-        return np.zeros(len(ends), dtype=bool)
-    left, right = shadows.left, shadows.right
-    rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
-    slack = SHADOW_EPS * dist[:, None]
-    past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
-    before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
-    hidden = (
-        (past_left > slack * shadows.left_len)
-        & (before_right > slack * shadows.right_len)
-        & (dist[:, None] > shadows.far)
-    ).any(axis=1)
-    return hidden
+def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """True for each end that ``envelope`` hides from ``a`` (``dist``: its distance from ``a``)."""
+    angle = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
+    piece = np.minimum(np.searchsorted(envelope.breaks, angle, side="right") - 1, len(envelope.far) - 1)
+    return dist > envelope.far[piece]
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,12 +181,7 @@ class Active:
         return order, dist[order]
 
     def shadowed(
-        self,
-        a: np.ndarray,
-        own: int,
-        chunk_order: np.ndarray,
-        ends: np.ndarray,
-        dist: np.ndarray,
+        self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
     ) -> np.ndarray:
         """True for each end that a nearby convex obstacle hides from ``a`` (so the segment is blocked).
 
@@ -206,18 +189,12 @@ class Active:
         its interior, which lies within the distance of its farthest vertex; an end beyond that, in
         that angular range, is hidden. ``own`` is the entity ``a`` lies on (-1 for none).
         """
-        return in_shadow(self.shadows(a, own, chunk_order), a, ends, dist)
-
-    def shadows(
-        self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int = SHADOW_CHUNKS
-    ) -> Shadows:
-        """The shadows that the convex obstacles of the ``chunks`` chunks nearest ``a`` cast (see
-        ``shadowed``), computed once per node and applied to its candidates as they come."""
         scene = self.scene
-        near = np.unique(self.chunk_entity[chunk_order[:chunks]])
+        near = np.unique(self.chunk_entity[chunk_order[:SHADOW_CHUNKS]])
         near = near[scene.convex[near] & (near != own)]
-        if not len(near):
-            return Shadows(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+        hidden = np.zeros(len(ends), dtype=bool)
+        if not len(near) or not len(ends):
+            return hidden
         start, stop = scene.entity_start[near], scene.entity_stop[near]
         count = stop - start
         verts = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
@@ -234,7 +211,58 @@ class Active:
         far = np.maximum.reduceat(reach, first) + self.tol
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
         far[np.minimum.reduceat(reach, first) <= self.tol] = np.inf
-        return Shadows(left, right, np.hypot(left[:, 0], left[:, 1]), np.hypot(right[:, 0], right[:, 1]), far)
+        rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
+        slack = SHADOW_EPS * dist[:, None]
+        past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
+        before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
+        hidden = (
+            (past_left > slack * np.hypot(left[:, 0], left[:, 1]))
+            & (before_right > slack * np.hypot(right[:, 0], right[:, 1]))
+            & (dist[:, None] > far)
+        ).any(axis=1)
+        return hidden
+
+    def envelope(self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int) -> Envelope:
+        """The shadow envelope at ``a`` of the convex obstacles of the ``chunks`` chunks nearest it
+        (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests, for many obstacles at
+        the cost of one look-up per end. Each obstacle's angular extent is narrowed by SHADOW_EPS on
+        both sides, so only ends strictly behind it are hidden."""
+        scene = self.scene
+        none = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
+        near = self.chunk_entity[chunk_order[:chunks]]  # an obstacle of several chunks casts twice: harmless
+        near = near[scene.convex[near] & (near != own)]
+        if not len(near):
+            return none
+        start, stop = scene.entity_start[near], scene.entity_stop[near]
+        count = stop - start
+        first = np.cumsum(count) - count
+        rel = scene.vertex[np.repeat(start - first, count) + np.arange(int(count.sum()))] - a
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        base = ang[first]
+        turn = (ang - np.repeat(base, count) + np.pi) % (2 * np.pi) - np.pi
+        reach = np.hypot(rel[:, 0], rel[:, 1])
+        far = np.maximum.reduceat(reach, first) + self.tol
+        lo = base + np.minimum.reduceat(turn, first) + SHADOW_EPS
+        hi = base + np.maximum.reduceat(turn, first) - SHADOW_EPS
+        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
+        proper = (hi > lo) & (np.minimum.reduceat(reach, first) > self.tol)
+        if not proper.any():
+            return none
+        lo, hi, far = lo[proper], hi[proper], far[proper]
+        # to [-pi, pi), splitting the extents that wrap round
+        shift = np.floor((lo + np.pi) / (2 * np.pi)) * (2 * np.pi)
+        lo, hi = lo - shift, hi - shift
+        wrap = hi > np.pi
+        lo = np.concatenate([lo, np.full(int(wrap.sum()), -np.pi)])
+        hi = np.concatenate([np.minimum(hi, np.pi), hi[wrap] - 2 * np.pi])
+        far = np.concatenate([far, far[wrap]])
+        order = np.argsort(far, kind="stable")
+        lo, hi, far = lo[order], hi[order], far[order]
+        breaks = np.sort(np.concatenate([[-np.pi, np.pi], lo, hi]))
+        mid = (breaks[:-1] + breaks[1:]) / 2.0
+        cover = (lo[None, :] < mid[:, None]) & (mid[:, None] < hi[None, :])
+        nearest = cover.argmax(axis=1)  # extents by far ascending: the first that covers casts the envelope
+        return Envelope(breaks, np.where(cover[np.arange(len(mid)), nearest], far[nearest], np.inf))
 
     def fan_status(
         self,
