@@ -21,11 +21,10 @@ import math
 import numpy as np
 
 from planner.memo import MemoView, Neighbours, answer
-from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, Envelope, in_envelope
+from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
-FIRST_BLOCK = 16  # candidates first checked against a node's shadows; each later block twice as many
 CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
 
 
@@ -35,40 +34,21 @@ def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np
 
 
 class _Queue:
-    """The candidate successors of one settled node, in key order, with cached visibility (statuses
-    known from the start when the node's visible neighbours were kept), and the active chunks sorted
-    by distance from the node (made when first needed).
+    """The candidate successors of one settled node, in key order, with cached visibility, and the
+    active chunks sorted by distance from the node (made when first needed).
 
-    Candidates come sorted but unchecked (``raw_*``); they join ``ids`` in growing blocks, once the
-    search reaches them, without those a nearby convex obstacle hides (``shadows``, made once).
+    ``status`` None: the candidates are not yet checked against the node's shadows; that happens when
+    the search first reaches them (``unshadow``), so a node the search settles but never gets back to
+    costs no shadows. Kept visible neighbours come checked, their statuses known.
     """
 
-    __slots__ = (
-        "batch",
-        "block",
-        "chunks",
-        "ids",
-        "keys",
-        "raw_ids",
-        "raw_keys",
-        "raw_next",
-        "shadows",
-        "size",
-        "status",
-    )
+    __slots__ = ("batch", "chunks", "ids", "keys", "status")
 
     def __init__(self, keys: np.ndarray, ids: np.ndarray, status: np.ndarray | None) -> None:
-        if status is None:  # unchecked
-            self.keys, self.ids, self.status = np.zeros(0), np.zeros(0, dtype=np.intp), np.zeros(0, np.int8)
-            self.raw_keys, self.raw_ids = keys, ids
-        else:
-            self.keys, self.ids, self.status = keys, ids, status
-            self.raw_keys, self.raw_ids = keys[:0], ids[:0]
-        self.size = len(self.ids)
-        self.raw_next = 0
-        self.block = FIRST_BLOCK
+        self.keys = keys
+        self.ids = ids
+        self.status = status
         self.chunks: tuple[np.ndarray, np.ndarray] | None = None
-        self.shadows: Envelope | None = None
         self.batch = FIRST_BATCH
 
 
@@ -127,19 +107,22 @@ def shortest_path(
         cand &= dist_to > 0.0
         return np.flatnonzero(cand), dist_to
 
-    def unshadowed(v: int, ids: np.ndarray, dist_to: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``ids`` without those a nearby convex obstacle hides from v, and v's chunk order."""
+    def unshadowed(v: int, ids: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Which of the corners ``ids`` (at distances ``dist`` from node v) no nearby convex obstacle
+        hides from v, and the active chunks sorted by distance from v."""
         a = pos[v]
         chunk_order, chunk_dist = active.chunks_by_distance(a)
         own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-        return ids[~active.shadowed(a, own, chunk_order, pos[ids], dist_to[ids])], chunk_order, chunk_dist
+        hidden = in_envelope(active.envelope(a, own, chunk_order, CASTERS), a, pos[ids], dist)
+        return ~hidden, chunk_order, chunk_dist
 
     def learn_all(v: int) -> Neighbours:
         """Every visible candidate of corner v (settled or not), tested at once and kept in the memo."""
         assert memo is not None
         a = pos[v]
         ids, dist_to = candidates(v, float(a[0]), float(a[1]), None)
-        ids, chunk_order, chunk_dist = unshadowed(v, ids, dist_to)
+        seen, chunk_order, chunk_dist = unshadowed(v, ids, dist_to[ids])
+        ids = ids[seen]
         a_id = int(vid[v])
 
         def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,9 +131,10 @@ def shortest_path(
             return active.fan_status(a, a_id, pos[ends], vid[ends], chunk_order, chunk_dist, blocker), blocker
 
         status = answer(memo, a_id, vid[ids], test)
-        for k in np.flatnonzero(status == DEGENERATE):
+        exact = np.flatnonzero(status == DEGENERATE)
+        for k in exact:
             status[k] = VISIBLE if active.exact_visible(a, pos[ids[k]]) else BLOCKED
-        memo.store(a_id, vid[ids], status, np.full(len(ids), -1))
+        memo.store(a_id, vid[ids[exact]], status[exact], np.full(len(exact), -1))
         ids = ids[status == VISIBLE]
         row = Neighbours(ids, dist_to[ids])
         memo.keep_neighbours(a_id, row)
@@ -163,7 +147,8 @@ def shortest_path(
         corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
         if not goal_status:
             ids, dist_to = candidates(g_id, goal_x, goal_y, None)
-            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to)
+            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to[ids])
+            seen = ids[seen]
             table = np.full(n, BLOCKED, dtype=np.int8)
             if len(seen):
                 table[seen] = active.fan_status(goal, -1, pos[seen], vid[seen], chunk_order, chunk_dist)
@@ -235,29 +220,18 @@ def shortest_path(
             status[ids == g_id] = to_goal(v)
         return _Queue(keys, ids, status)
 
-    def unblock(v: int, queue: _Queue) -> None:
-        """Move v's next block of unchecked candidates to its queue, leaving out the ones in a shadow."""
-        a = pos[v]
-        if queue.shadows is None:
-            queue.chunks = active.chunks_by_distance(a)
-            own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-            queue.shadows = active.envelope(a, own, queue.chunks[0], CASTERS)
-        begin, end = queue.raw_next, min(queue.raw_next + queue.block, len(queue.raw_ids))
-        queue.raw_next, queue.block = end, 2 * queue.block
-        ids, keys = queue.raw_ids[begin:end], queue.raw_keys[begin:end]
+    def unshadow(v: int, queue: _Queue) -> None:
+        """Leave out of v's queue the corners that nearby convex obstacles hide from v."""
+        ids = queue.ids
         corner = ids < n
-        ends = pos[ids[corner]]
         seen = ~corner
-        seen[corner] = ~in_envelope(queue.shadows, a, ends, np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1]))
-        ids, keys = ids[seen], keys[seen]
-        status = np.full(len(ids), UNKNOWN, dtype=np.int8)
-        goal_at = ids == g_id
-        if v < n and goal_at.any():
-            status[goal_at] = to_goal(v)
-        queue.keys = np.concatenate([queue.keys[: queue.size], keys])
-        queue.ids = np.concatenate([queue.ids[: queue.size], ids])
-        queue.status = np.concatenate([queue.status[: queue.size], status])
-        queue.size = len(queue.ids)
+        ends = ids[corner]
+        seen[corner], chunk_order, chunk_dist = unshadowed(v, ends, np.hypot(*(pos[ends] - pos[v]).T))
+        queue.chunks = (chunk_order, chunk_dist)
+        queue.ids, queue.keys = ids[seen], queue.keys[seen]
+        queue.status = np.full(len(queue.ids), UNKNOWN, dtype=np.int8)
+        if v < n and not corner.all():
+            queue.status[queue.ids == g_id] = to_goal(v)
 
     def walk(v: int, k: int) -> int:
         """From entry k of v's queue, without heap traffic while it holds the smallest key: the first
@@ -265,30 +239,25 @@ def shortest_path(
         queue = queues.get(v)
         if queue is None:
             queue = queues[v] = build(v)
-        while True:
-            if k == queue.size:
-                if queue.raw_next == len(queue.raw_ids):
-                    return -1
-                key = float(queue.raw_keys[queue.raw_next])
-                if heap and key > heap[0][0]:
-                    heapq.heappush(heap, (key, next(counter), v, k))
-                    return -1
-                unblock(v, queue)
-                continue
+        while k < len(queue.ids):
             key = float(queue.keys[k])
             if heap and key > heap[0][0]:
                 heapq.heappush(heap, (key, next(counter), v, k))
                 return -1
+            if queue.status is None:  # k is 0: nothing taken yet
+                unshadow(v, queue)
+                continue
             x = int(queue.ids[k])
             if not settled[x] and status_of(v, queue, k) != BLOCKED:
                 heapq.heappush(heap, (key, next(counter), v, k + 1))
                 return x
             k += 1
+        return -1
 
     def status_of(v: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
             # k itself is unknown and not settled, so it stays in the span
-            span = np.arange(k, min(k + queue.batch, queue.size))
+            span = np.arange(k, min(k + queue.batch, len(queue.ids)))
             span = span[(queue.status[span] == UNKNOWN) & ~settled[queue.ids[span]]]
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             a_id, ends = int(vid[v]), queue.ids[span]
