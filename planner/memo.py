@@ -7,9 +7,9 @@ entities is clear in every search over fewer. Searches over subsets of the entit
 reuse exactly those facts and test the rest. Start and goal are never kept (each query has its own).
 A kept status is the one the test would give again, so the memo never changes a result.
 
-A corner that searches over the same entity subset settle a second time is worth knowing fully: that
-search tests all its candidates at once and keeps the visible ones (``Neighbours``), and every later
-search settles it by filtering that short list instead of every corner of the map.
+A corner that a second search over the same entity subset reaches is worth knowing fully: that search
+tests all its candidates at once and keeps the visible ones (``Neighbours``), and every later search
+takes that short list instead of filtering every corner of the map.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class VisibilityMemo:
         self._max_rows = max(1, MAX_CELLS // max(1, len(nodes)))
         self._masks: list[np.ndarray] = []
         self._mask_ids: dict[bytes, int] = {}
-        self._neighbours: dict[tuple[int, int], Neighbours | None] = {}  # None: settled once, not learned
+        self._neighbours: dict[tuple[int, int], Neighbours | None] = {}  # None: reached once, not learned
         self._neighbour_entries = 0
 
     def __getstate__(self) -> np.ndarray:
@@ -107,8 +107,8 @@ class MemoView:
         """The visible neighbours kept for corner ``v`` in searches over this entity subset, if any."""
         return self._memo._neighbours.get((self._id, v))
 
-    def settled_before(self, v: int) -> bool:
-        """Whether a search over this entity subset settled corner ``v`` before (and note that one has
+    def reached_before(self, v: int) -> bool:
+        """Whether a search over this entity subset reached corner ``v`` before (and note that one has
         now), so a search can learn all of a corner's neighbours once it is met again."""
         memo = self._memo
         if v < 0 or self._id < 0 or memo._neighbour_entries >= MAX_NEIGHBOURS:
@@ -121,14 +121,18 @@ class MemoView:
         return False
 
     def keep_neighbours(self, v: int, row: Neighbours) -> None:
-        """Keep corner ``v``'s visible neighbours (while the memo has room; each corner noted counts as
-        one entry, and its neighbours one each)."""
+        """Keep corner ``v``'s visible neighbours while the memo has room (each corner noted counts as
+        one entry, and its neighbours one each); once one does not fit, the memo notes no more."""
         memo = self._memo
         key = (self._id, v)
         grow = len(row.ids) + (key not in memo._neighbours)
-        if v >= 0 and self._id >= 0 and memo._neighbour_entries + grow <= MAX_NEIGHBOURS:
-            memo._neighbours[key] = row
-            memo._neighbour_entries += grow
+        if v < 0 or self._id < 0:
+            return
+        if memo._neighbour_entries + grow > MAX_NEIGHBOURS:
+            memo._neighbour_entries = MAX_NEIGHBOURS
+            return
+        memo._neighbours[key] = row
+        memo._neighbour_entries += grow
 
     def store(self, v: int, ends: np.ndarray, status: np.ndarray, blocker: np.ndarray) -> None:
         """Keep the VISIBLE and BLOCKED answers of this search (``blocker`` -1 where not known)."""

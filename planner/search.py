@@ -1,15 +1,22 @@
 """One search core: A* over a lazily built visibility graph (``heuristic=None`` is Dijkstra).
 
-When a node is settled, its candidate successors are filtered in one vectorised pass — the segment
-must be tangent at both ends (bitangent), the path must stay taut at the node (it may only bend around
-the obstacle corner it touches), and the candidate must not sit in the shadow of a nearby convex
-obstacle — and sorted by their A* key (distance so far + segment + straight line to the goal). The
-heap holds one entry per settled node pointing at its next unexamined candidate, so visibility is
-tested only for the candidates the search actually reaches, in key order. With a consistent
-heuristic the first visible candidate popped for a node fixes that node's distance, so it is settled
-at once. Visibility is evaluated in small, growing batches of a queue's next candidates (one
+A settled node's candidate successors are filtered in one vectorised pass — the segment must be
+tangent at both ends (bitangent) and the path must stay taut at the node (it may only bend around the
+obstacle corner it touches) — and sorted by their A* key (distance so far + segment + straight line to
+the goal). The heap holds one entry per settled node pointing at its next unexamined candidate, so
+visibility is tested only for the candidates the search actually reaches, in key order. With a
+consistent heuristic the first visible candidate popped for a node fixes that node's distance, so it
+is settled at once. Visibility is evaluated in small, growing batches of a queue's next candidates (one
 vectorised call each, against only the edge chunks within reach), and the answers are kept for when
 the search gets there.
+
+Work is put off until the search needs it, since many settled nodes are never returned to before the
+goal: a node's queue is built when the search reaches its key g + h (no candidate has a smaller one),
+and its candidates meet the shadow envelope of the nearby convex obstacles (``Active.envelope``, which
+hides most blocked candidates at one look-up each) when the search first reaches them. The segments to
+the goal are tested once per search, from the goal. On a prepared map a corner that a second search
+over the same obstacles reaches is learned fully (``planner.memo.Neighbours``): later searches take its
+short list of visible neighbours instead of filtering every corner.
 """
 
 from __future__ import annotations
@@ -194,7 +201,7 @@ def shortest_path(
         row = None
         if memo is not None and v < n:
             row = memo.neighbours(int(vid[v]))
-            if row is None and memo.settled_before(int(vid[v])):
+            if row is None and memo.reached_before(int(vid[v])):
                 row = learn_all(v)
         if row is not None:
             ids, length = row.ids, row.length

@@ -85,5 +85,5 @@ def test_kept_neighbours_stay_within_their_bound(monkeypatch):
         assert space.plan(start, goal) == expected
     memo = space._memo
     kept = len(memo._neighbours) + sum(len(row.ids) for row in _kept_rows(space))
-    assert memo._neighbour_entries == kept <= 150
+    assert kept <= memo._neighbour_entries == 150  # the count reaches the bound once a list does not fit
     assert _kept_rows(space)  # some were kept before the bound was reached
