@@ -24,6 +24,9 @@ from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 8.0
+# the staged segment test's first ring, in chunk scales: the search's shadow envelopes rule out most
+# segments that the nearest obstacles block, so a smaller ring seldom spares a segment the next one
+FIRST_RING = 8.0
 SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 SIDE_TEST_PAIRS = 48  # (segment, chunk) pairs above which chunks beside a segment's line are left out first
@@ -51,7 +54,7 @@ class Scene:
     chunk_stop: np.ndarray
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
-    chunk_scale: float  # a typical chunk size: the first ring radius of the staged test
+    chunk_scale: float  # a typical chunk size: the unit of the staged test's ring radii
     entity_start: np.ndarray  # first vertex id of each entity (fence region last)
     entity_stop: np.ndarray
     convex: np.ndarray  # (len(entities) + 1,) bool: a single convex ring (the fence region: False)
@@ -289,7 +292,7 @@ class Active:
         reach = float(np.max(lengths, initial=0.0)) + self.tol
         stop = int(np.searchsorted(chunk_dist, reach, side="right"))
         begin = 0
-        radius = self.scene.chunk_scale
+        radius = self.scene.chunk_scale * FIRST_RING
         todo = np.arange(len(ends))
         while begin < stop and len(todo):
             end = min(stop, int(np.searchsorted(chunk_dist, radius, side="right")))
