@@ -22,8 +22,11 @@ import numpy as np
 from planner.visibility import BLOCKED, UNKNOWN, VISIBLE
 
 Test = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+Row = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]  # corner positions (sorted), statuses, subsets, blockers
 
-MAX_CELLS = 20_000_000  # kept statuses over all rows (7 bytes each), so a huge map stays bounded
+MAX_CELLS = 20_000_000  # kept statuses over all rows (11 bytes each), so a huge map stays bounded
 MAX_MASKS = 64  # distinct entity subsets remembered (each search compares its own with all of them)
 MAX_NEIGHBOURS = 4_000_000  # corners noted and neighbours kept, over all subsets (16 bytes a neighbour)
 
@@ -39,13 +42,18 @@ class Neighbours:
 
 
 class VisibilityMemo:
-    """One row per settled corner: for its segment to every corner, the status, the entity subset of the
-    search that found it and, if blocked by crossing an edge, that edge's entity."""
+    """One row per settled corner: for each segment to a corner that searches tested, the corner (its
+    position in ``nodes``; the row is sorted by it), the status, the entity subset of the search that
+    found it and, if blocked by crossing an edge, that edge's entity. Rows hold only what was tested,
+    so a search that tests a few segments from each of many corners writes little."""
 
     def __init__(self, nodes: np.ndarray) -> None:
         self._nodes = nodes  # sorted keys of every corner of the scene (vertex ids, or arc keys)
-        self._rows: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._max_rows = max(1, MAX_CELLS // max(1, len(nodes)))
+        self._kept: dict[int, Row] = {}
+        self._cells = 0
+        # what the current search found, merged into the rows when the next one starts: a search never
+        # asks again about a segment it tested, so its own answers only serve later searches
+        self._pending: list[tuple[int, Row]] = []
         self._masks: list[np.ndarray] = []
         self._mask_ids: dict[bytes, int] = {}
         self._neighbours: dict[tuple[int, int], Neighbours | None] = {}  # None: reached once, not learned
@@ -58,8 +66,31 @@ class VisibilityMemo:
     def __setstate__(self, nodes: np.ndarray) -> None:
         self.__init__(nodes)
 
+    @property
+    def _rows(self) -> dict[int, Row]:
+        """Every row, with what the last search found merged in."""
+        self._merge()
+        return self._kept
+
+    def _merge(self) -> None:
+        """Merge what the last search found into the rows (while they stay within MAX_CELLS)."""
+        for v, new in self._pending:
+            row = self._kept.get(v)
+            before = 0 if row is None else len(row[0])
+            if self._cells + len(new[0]) > MAX_CELLS:
+                break
+            if row is not None:
+                new = tuple(np.concatenate([old, part]) for old, part in zip(row, new, strict=True))
+            order = np.argsort(new[0], kind="stable")
+            ordered = new[0][order]
+            last = order[np.append(ordered[1:] != ordered[:-1], True)]  # a later answer replaces an earlier
+            self._kept[v] = (new[0][last], new[1][last], new[2][last], new[3][last])
+            self._cells += len(last) - before
+        self._pending.clear()
+
     def view(self, entity_mask: np.ndarray) -> MemoView:
-        """The memo as one search over ``entity_mask`` may use it."""
+        """The memo as one search over ``entity_mask`` may use it (the last search's answers merged in)."""
+        self._merge()
         key = entity_mask.tobytes()
         if key not in self._mask_ids and len(self._masks) < MAX_MASKS:
             self._mask_ids[key] = len(self._masks)
@@ -86,14 +117,15 @@ class MemoView:
         """VISIBLE, BLOCKED or UNKNOWN for the segments from corner ``v`` to corners ``ends`` (vertex
         ids, -1 for the goal)."""
         out = np.full(len(ends), UNKNOWN, dtype=np.int8)
-        row = self._memo._rows.get(v)
+        row = self._memo._kept.get(v)
         if row is None:
             return out
-        status, mask_id, blocker = row
+        kept, status, mask_id, blocker = row
         known = ends >= 0
         idx = np.searchsorted(self._memo._nodes, ends[known])
-        st, mid, by = status[idx], mask_id[idx], blocker[idx]
-        stored = mid >= 0
+        at = np.minimum(np.searchsorted(kept, idx), len(kept) - 1)
+        st, mid, by = status[at], mask_id[at], blocker[at]
+        stored = kept[at] == idx
         safe = np.maximum(mid, 0)
         visible = (st == VISIBLE) & stored & self._fewer[safe]
         blocked = (st == BLOCKED) & stored & (self._more[safe] | ((by >= 0) & self._mask[np.maximum(by, 0)]))
@@ -139,22 +171,13 @@ class MemoView:
         memo = self._memo
         if v < 0 or self._id < 0:
             return
-        row = memo._rows.get(v)
-        if row is None:
-            if len(memo._rows) >= memo._max_rows:
-                return
-            size = len(memo._nodes)
-            row = (
-                np.full(size, UNKNOWN, dtype=np.int8),
-                np.full(size, -1, dtype=np.int16),
-                np.full(size, -1, dtype=np.int32),
-            )
-            memo._rows[v] = row
         keep = (ends >= 0) & ((status == VISIBLE) | (status == BLOCKED))
-        idx = np.searchsorted(memo._nodes, ends[keep])
-        row[0][idx] = status[keep]
-        row[1][idx] = self._id
-        row[2][idx] = blocker[keep]
+        if keep.any():
+            idx = np.searchsorted(memo._nodes, ends[keep]).astype(np.int32)
+            mask_id = np.full(len(idx), self._id, dtype=np.int16)
+            memo._pending.append(
+                (v, (idx, status[keep].astype(np.int8), mask_id, blocker[keep].astype(np.int32)))
+            )
 
 
 def answer(memo: MemoView | None, row: int, ends: np.ndarray, test: Test) -> np.ndarray:
