@@ -149,9 +149,9 @@ def shortest_path(
 
     goal_status: list[np.ndarray] = []
 
-    def to_goal(v: int) -> np.int8:
-        """The status of the segment from corner v to the goal: the first call tests, from the goal, every
-        corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
+    def to_goal(v: int) -> bool:
+        """Whether the segment from corner v to the goal is clear: the first call tests, from the goal,
+        every corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
         if not goal_status:
             ids, dist_to = candidates(g_id, goal_x, goal_y, None)
             seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to[ids])
@@ -160,7 +160,10 @@ def shortest_path(
             if len(seen):
                 table[seen] = active.fan_status(goal, -1, pos[seen], vid[seen], chunk_order, chunk_dist)
             goal_status.append(table)
-        return goal_status[0][v]
+        table = goal_status[0]
+        if table[v] == DEGENERATE:
+            table[v] = VISIBLE if active.exact_visible(pos[v], goal) else BLOCKED
+        return bool(table[v] == VISIBLE)
 
     def bends(v: int, via: int, ids: np.ndarray, length: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """Which of ``ids`` keep the path taut at v (None: all) — it bends only around v's own corner —
@@ -220,12 +223,8 @@ def shortest_path(
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
         order = np.argsort(keys, kind="stable")
         ids, keys = ids[order], keys[order]
-        if row is None:
-            return _Queue(keys, ids, None)
-        status = np.full(len(ids), VISIBLE, dtype=np.int8)
-        if goal_ok:
-            status[ids == g_id] = to_goal(v)
-        return _Queue(keys, ids, status)
+        # kept neighbours are all visible (the goal's entry too: ``walk`` asks ``to_goal``)
+        return _Queue(keys, ids, None if row is None else np.full(len(ids), VISIBLE, dtype=np.int8))
 
     def unshadow(v: int, queue: _Queue) -> None:
         """Leave out of v's queue the corners that nearby convex obstacles hide from v."""
@@ -238,7 +237,7 @@ def shortest_path(
         queue.ids, queue.keys = ids[seen], queue.keys[seen]
         queue.status = np.full(len(queue.ids), UNKNOWN, dtype=np.int8)
         if v < n and not corner.all():
-            queue.status[queue.ids == g_id] = to_goal(v)
+            queue.status[queue.ids == g_id] = VISIBLE  # not tested here: ``walk`` asks ``to_goal``
 
     def walk(v: int, k: int) -> int:
         """From entry k of v's queue, without heap traffic while it holds the smallest key: the first
@@ -255,7 +254,11 @@ def shortest_path(
                 unshadow(v, queue)
                 continue
             x = int(queue.ids[k])
-            if not settled[x] and status_of(v, queue, k) != BLOCKED:
+            if x == g_id and v < n:
+                clear = to_goal(v)
+            else:
+                clear = not settled[x] and status_of(v, queue, k) != BLOCKED
+            if clear:
                 heapq.heappush(heap, (key, next(counter), v, k + 1))
                 return x
             k += 1
