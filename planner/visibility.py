@@ -54,6 +54,8 @@ class Scene:
     chunk_stop: np.ndarray
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
+    chunk_corners: np.ndarray  # (C, CHUNK, 2) the chunk's vertices, the last repeated to fill the row
+    chunk_whole: np.ndarray  # (C,) bool: the chunk is a whole convex obstacle (it can cast a shadow envelope)
     chunk_scale: float  # a typical chunk size: the unit of the staged test's ring radii
     entity_start: np.ndarray  # first vertex id of each entity (fence region last)
     entity_stop: np.ndarray
@@ -102,6 +104,11 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_start = chunk_stop = np.zeros(0, dtype=np.intp)
         box = np.zeros((0, 4))
         scale = 1.0
+    convex = np.append(_convex(turn, ring, vertex_entity, len(entities)), False)
+    entity_start = np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left")
+    entity_stop = np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right")
+    owner = vertex_entity[chunk_start] if m else np.zeros(0, dtype=np.intp)
+    whole = convex[owner] & (entity_stop[owner] - entity_start[owner] == chunk_stop - chunk_start)
     scene = Scene(
         entities=entities,
         region=blocked.region,
@@ -117,10 +124,12 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_stop=chunk_stop,
         chunk_entity=vertex_entity[chunk_start],
         chunk_box=box,
+        chunk_corners=vertex[np.minimum(chunk_start[:, None] + np.arange(CHUNK), chunk_stop[:, None] - 1)],
+        chunk_whole=whole,
         chunk_scale=scale,
-        entity_start=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left"),
-        entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
-        convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
+        entity_start=entity_start,
+        entity_stop=entity_stop,
+        convex=convex,
     )
     for item in fields(scene):
         value = getattr(scene, item.name)
@@ -171,6 +180,8 @@ class Active:
     chunk_box: np.ndarray
     chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
     chunk_entity: np.ndarray
+    chunk_corners: np.ndarray
+    chunk_whole: np.ndarray
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
 
@@ -226,29 +237,25 @@ class Active:
         return hidden
 
     def envelope(self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int) -> Envelope:
-        """The shadow envelope at ``a`` of the convex obstacles of the ``chunks`` chunks nearest it
-        (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests, for many obstacles at
-        the cost of one look-up per end. Each obstacle's angular extent is narrowed by SHADOW_EPS on
-        both sides, so only ends strictly behind it are hidden."""
-        scene = self.scene
+        """The shadow envelope at ``a`` of the convex obstacles among the ``chunks`` chunks nearest it
+        that are one chunk each (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests,
+        for many obstacles at the cost of one look-up per end. Each obstacle's angular extent is narrowed
+        by SHADOW_EPS on both sides, so only ends strictly behind it are hidden."""
         none = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
-        near = self.chunk_entity[chunk_order[:chunks]]  # an obstacle of several chunks casts twice: harmless
-        near = near[scene.convex[near] & (near != own)]
+        near = chunk_order[:chunks]
+        near = near[self.chunk_whole[near] & (self.chunk_entity[near] != own)]
         if not len(near):
             return none
-        start, stop = scene.entity_start[near], scene.entity_stop[near]
-        count = stop - start
-        first = np.cumsum(count) - count
-        rel = scene.vertex[np.repeat(start - first, count) + np.arange(int(count.sum()))] - a
-        ang = np.arctan2(rel[:, 1], rel[:, 0])
-        base = ang[first]
-        turn = (ang - np.repeat(base, count) + np.pi) % (2 * np.pi) - np.pi
-        reach = np.hypot(rel[:, 0], rel[:, 1])
-        far = np.maximum.reduceat(reach, first) + self.tol
-        lo = base + np.minimum.reduceat(turn, first) + SHADOW_EPS
-        hi = base + np.maximum.reduceat(turn, first) - SHADOW_EPS
+        rel = self.chunk_corners[near] - a
+        ang = np.arctan2(rel[..., 1], rel[..., 0])
+        base = ang[:, 0]
+        turn = (ang - base[:, None] + np.pi) % (2 * np.pi) - np.pi
+        reach = np.hypot(rel[..., 0], rel[..., 1])
+        far = reach.max(axis=1) + self.tol
+        lo = base + turn.min(axis=1) + SHADOW_EPS
+        hi = base + turn.max(axis=1) - SHADOW_EPS
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
-        proper = (hi > lo) & (np.minimum.reduceat(reach, first) > self.tol)
+        proper = (hi > lo) & (reach.min(axis=1) > self.tol)
         if not proper.any():
             return none
         lo, hi, far = lo[proper], hi[proper], far[proper]
@@ -420,6 +427,8 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_box=scene.chunk_box[chunks],
         chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
         chunk_entity=scene.chunk_entity[chunks],
+        chunk_corners=scene.chunk_corners[chunks],
+        chunk_whole=scene.chunk_whole[chunks],
         nodes=nodes,
         tol=tol,
     )
