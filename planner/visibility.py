@@ -377,7 +377,11 @@ class Active:
         point or a row per segment) to the rows of ``b``. A long diagonal segment's box holds many
         chunks far from the segment itself; the side test keeps the pairs in proportion to its length.
         """
-        hit = (self.chunk_key[chunks][None, :, :] <= reach[:, None, :]).all(axis=2)
+        key = self.chunk_key[chunks]
+        # four comparisons of (segments, chunks), several times faster than one over a third axis
+        hit = key[:, 0] <= reach[:, 0:1]
+        for k in range(1, 4):
+            hit &= key[:, k] <= reach[:, k : k + 1]
         seg, col = np.nonzero(hit)
         if len(seg) > SIDE_TEST_PAIRS:
             near = _near_line(a if a.ndim == 1 else a[seg], b[seg], self.chunk_box[chunks[col]], grow)
