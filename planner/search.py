@@ -155,12 +155,16 @@ def shortest_path(
         if not goal_status:
             ids, dist_to = candidates(g_id, goal_x, goal_y, None)
             seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to[ids])
+            table = np.full(n, UNKNOWN, dtype=np.int8)
+            table[ids] = BLOCKED  # hidden, unless found clear below
             seen = ids[seen]
-            table = np.full(n, BLOCKED, dtype=np.int8)
             if len(seen):
                 table[seen] = active.fan_status(goal, -1, pos[seen], vid[seen], chunk_order, chunk_dist)
             goal_status.append(table)
         table = goal_status[0]
+        if table[v] == UNKNOWN:  # not in the table (a tangency on the tolerance's edge): from v
+            order, dist = active.chunks_by_distance(pos[v])
+            table[v] = active.fan_status(pos[v], int(vid[v]), goal[None, :], np.array([-1]), order, dist)[0]
         if table[v] == DEGENERATE:
             table[v] = VISIBLE if active.exact_visible(pos[v], goal) else BLOCKED
         return bool(table[v] == VISIBLE)
