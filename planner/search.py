@@ -1,15 +1,22 @@
 """One search core: A* over a lazily built visibility graph (``heuristic=None`` is Dijkstra).
 
-When a node is settled, its candidate successors are filtered in one vectorised pass — the segment
-must be tangent at both ends (bitangent), the path must stay taut at the node (it may only bend around
-the obstacle corner it touches), and the candidate must not sit in the shadow of a nearby convex
-obstacle — and sorted by their A* key (distance so far + segment + straight line to the goal). The
-heap holds one entry per settled node pointing at its next unexamined candidate, so visibility is
-tested only for the candidates the search actually reaches, in key order. With a consistent
-heuristic the first visible candidate popped for a node fixes that node's distance, so it is settled
-at once. Visibility is evaluated in small, growing batches of a queue's next candidates (one
+A settled node's candidate successors are filtered in one vectorised pass — the segment must be
+tangent at both ends (bitangent) and the path must stay taut at the node (it may only bend around the
+obstacle corner it touches) — and sorted by their A* key (distance so far + segment + straight line to
+the goal). The heap holds one entry per settled node pointing at its next unexamined candidate, so
+visibility is tested only for the candidates the search actually reaches, in key order. With a
+consistent heuristic the first visible candidate popped for a node fixes that node's distance, so it
+is settled at once. Visibility is evaluated in small, growing batches of a queue's next candidates (one
 vectorised call each, against only the edge chunks within reach), and the answers are kept for when
 the search gets there.
+
+Work is put off until the search needs it, since many settled nodes are never returned to before the
+goal: a node's queue is built when the search reaches its key g + h (no candidate has a smaller one),
+and its candidates meet the shadow envelope of the nearby convex obstacles (``Active.envelope``, which
+hides most blocked candidates at one look-up each) when the search first reaches them. The segments to
+the goal are tested once per search, from the goal. On a prepared map a corner that a second search
+over the same obstacles reaches is learned fully (``planner.memo.Neighbours``): later searches take its
+short list of visible neighbours instead of filtering every corner.
 """
 
 from __future__ import annotations
@@ -20,11 +27,12 @@ import math
 
 import numpy as np
 
-from planner.memo import MemoView, answer
-from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active
+from planner.memo import MemoView, Neighbours, answer
+from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
 
 
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
@@ -33,16 +41,21 @@ def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np
 
 
 class _Queue:
-    """The candidate successors of one settled node, in key order, with cached visibility."""
+    """The candidate successors of one settled node, in key order, with cached visibility, and the
+    active chunks sorted by distance from the node (made when first needed).
 
-    __slots__ = ("batch", "chunk_dist", "chunk_order", "ids", "keys", "status")
+    ``status`` None: the candidates are not yet checked against the node's shadows; that happens when
+    the search first reaches them (``unshadow``), so a node the search settles but never gets back to
+    costs no shadows. Kept visible neighbours come checked, their statuses known.
+    """
 
-    def __init__(self, keys: np.ndarray, ids: np.ndarray, chunk_order: np.ndarray, chunk_dist: np.ndarray):
+    __slots__ = ("batch", "chunks", "ids", "keys", "status")
+
+    def __init__(self, keys: np.ndarray, ids: np.ndarray, status: np.ndarray | None) -> None:
         self.keys = keys
         self.ids = ids
-        self.status = np.full(len(ids), UNKNOWN, dtype=np.int8)
-        self.chunk_order = chunk_order
-        self.chunk_dist = chunk_dist
+        self.status = status
+        self.chunks: tuple[np.ndarray, np.ndarray] | None = None
         self.batch = FIRST_BATCH
 
 
@@ -83,63 +96,193 @@ def shortest_path(
     counter = itertools.count()
     queues: dict[int, _Queue] = {}
 
-    def settle(v: int, dist: float, via: int) -> None:
-        settled[v] = True
-        g[v] = dist
-        parent[v] = via
-        a = pos[v]
-        ax, ay = float(a[0]), float(a[1])
+    def candidates(v: int, ax: float, ay: float, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """The corners whose segment from node v is tangent at both ends, leaving out ``skip``, and
+        their distances from v (for every corner)."""
         rx, ry = xs - ax, ys - ay
         dist_to = np.hypot(rx, ry)
         band = tol * dist_to
         # tangent at the candidate: its ring neighbours not on opposite sides of the line
         cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
-        cand &= ~settled[:n]
-        goal_ok = True
+        if skip is not None:
+            cand &= ~skip
         if v < n:
-            # tangent at v, and taut: the path bends only around v's own corner
+            # and tangent at v
             pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
             nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
             cand &= _not_opposite(rx * pay - ry * pax, rx * nay - ry * nax, band)
-            gx, gy = goal_x - ax, goal_y - ay
-            glen = math.hypot(gx, gy)
-            g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
-            goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
-            if via >= 0:
-                dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
-                din_len = math.hypot(dx, dy)
-                side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
-                if abs(side) > tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
-                    sign = 1.0 if side > 0 else -1.0
-                    cand &= (dx * ry - dy * rx) * sign >= -tol * din_len * dist_to
-                    goal_ok = goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
         cand &= dist_to > 0.0
-        ids = np.flatnonzero(cand)
+        return np.flatnonzero(cand), dist_to
+
+    def unshadowed(v: int, ids: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Which of the corners ``ids`` (at distances ``dist`` from node v) no nearby convex obstacle
+        hides from v, and the active chunks sorted by distance from v."""
+        a = pos[v]
         chunk_order, chunk_dist = active.chunks_by_distance(a)
         own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-        ids = ids[~active.shadowed(a, own, chunk_order, pos[ids], dist_to[ids])]
-        keys = dist + dist_to[ids] + h[ids]
+        hidden = in_envelope(active.envelope(a, own, chunk_order, CASTERS), a, pos[ids], dist)
+        return ~hidden, chunk_order, chunk_dist
+
+    def learn_all(v: int) -> Neighbours:
+        """Every visible candidate of corner v (settled or not), tested at once and kept in the memo."""
+        assert memo is not None
+        a = pos[v]
+        ids, dist_to = candidates(v, float(a[0]), float(a[1]), None)
+        seen, chunk_order, chunk_dist = unshadowed(v, ids, dist_to[ids])
+        ids = ids[seen]
+        a_id = int(vid[v])
+
+        def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            blocker = np.empty(len(sel), dtype=np.intp)
+            ends = ids[sel]
+            return active.fan_status(a, a_id, pos[ends], vid[ends], chunk_order, chunk_dist, blocker), blocker
+
+        status = answer(memo, a_id, vid[ids], test)
+        exact = np.flatnonzero(status == DEGENERATE)
+        for k in exact:
+            status[k] = VISIBLE if active.exact_visible(a, pos[ids[k]]) else BLOCKED
+        memo.store(a_id, vid[ids[exact]], status[exact], np.full(len(exact), -1))
+        ids = ids[status == VISIBLE]
+        row = Neighbours(ids, dist_to[ids])
+        memo.keep_neighbours(a_id, row)
+        return row
+
+    goal_status: list[np.ndarray] = []
+
+    def to_goal(v: int) -> bool:
+        """Whether the segment from corner v to the goal is clear: the first call tests, from the goal,
+        every corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
+        if not goal_status:
+            ids, dist_to = candidates(g_id, goal_x, goal_y, None)
+            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to[ids])
+            table = np.full(n, UNKNOWN, dtype=np.int8)
+            table[ids] = BLOCKED  # hidden, unless found clear below
+            seen = ids[seen]
+            if len(seen):
+                table[seen] = active.fan_status(goal, -1, pos[seen], vid[seen], chunk_order, chunk_dist)
+            goal_status.append(table)
+        table = goal_status[0]
+        if table[v] == UNKNOWN:  # not in the table (a tangency on the tolerance's edge): from v
+            order, dist = active.chunks_by_distance(pos[v])
+            table[v] = active.fan_status(pos[v], int(vid[v]), goal[None, :], np.array([-1]), order, dist)[0]
+        if table[v] == DEGENERATE:
+            table[v] = VISIBLE if active.exact_visible(pos[v], goal) else BLOCKED
+        return bool(table[v] == VISIBLE)
+
+    def bends(v: int, via: int, ids: np.ndarray, length: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        """Which of ``ids`` keep the path taut at v (None: all) — it bends only around v's own corner —
+        and whether the goal is tangent at v and does."""
+        if v >= n:
+            return None, True
+        ax, ay = float(pos[v, 0]), float(pos[v, 1])
+        gx, gy = goal_x - ax, goal_y - ay
+        glen = math.hypot(gx, gy)
+        pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
+        nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
+        g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
+        goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
+        if via < 0:
+            return None, goal_ok
+        dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
+        din_len = math.hypot(dx, dy)
+        side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
+        if abs(side) <= tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
+            return None, goal_ok
+        sign = 1.0 if side > 0 else -1.0
+        rx, ry = xs[ids] - ax, ys[ids] - ay
+        taut = (dx * ry - dy * rx) * sign >= -tol * din_len * length
+        return taut, goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
+
+    def settle(v: int, dist: float, via: int) -> None:
+        settled[v] = True
+        g[v] = dist
+        parent[v] = via
+        # no candidate of v has a key below g + h (the heuristic is consistent): its queue waits till then
+        heapq.heappush(heap, (dist + float(h[v]), next(counter), v, 0))
+
+    def build(v: int) -> _Queue:
+        """v's candidates in key order: tangent at both ends, taut at v, not settled (the kept visible
+        neighbours, when the memo has them)."""
+        dist, via = float(g[v]), int(parent[v])
+        a = pos[v]
+        row = None
+        if memo is not None and v < n:
+            row = memo.neighbours(int(vid[v]))
+            if row is None and memo.reached_before(int(vid[v])):
+                row = learn_all(v)
+        if row is not None:
+            ids, length = row.ids, row.length
+            taut, goal_ok = bends(v, via, ids, length)
+            keep = ~settled[ids] if taut is None else ~settled[ids] & taut
+            ids, length = ids[keep], length[keep]
+        else:
+            ids, dist_to = candidates(v, float(a[0]), float(a[1]), settled[:n])
+            taut, goal_ok = bends(v, via, ids, dist_to[ids])
+            if taut is not None:
+                ids = ids[taut]
+            length = dist_to[ids]
+        keys = dist + length + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)
             keys = np.append(keys, dist + float(np.hypot(*(goal - a))))
-        if not len(ids):
-            return
         order = np.argsort(keys, kind="stable")
-        queues[v] = _Queue(keys[order], ids[order], chunk_order, chunk_dist)
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), v, 0))
+        ids, keys = ids[order], keys[order]
+        # kept neighbours are all visible (the goal's entry too: ``walk`` asks ``to_goal``)
+        return _Queue(keys, ids, None if row is None else np.full(len(ids), VISIBLE, dtype=np.int8))
+
+    def unshadow(v: int, queue: _Queue) -> None:
+        """Leave out of v's queue the corners that nearby convex obstacles hide from v."""
+        ids = queue.ids
+        corner = ids < n
+        seen = ~corner
+        ends = ids[corner]
+        seen[corner], chunk_order, chunk_dist = unshadowed(v, ends, np.hypot(*(pos[ends] - pos[v]).T))
+        queue.chunks = (chunk_order, chunk_dist)
+        queue.ids, queue.keys = ids[seen], queue.keys[seen]
+        queue.status = np.full(len(queue.ids), UNKNOWN, dtype=np.int8)
+        if v < n and not corner.all():
+            queue.status[queue.ids == g_id] = VISIBLE  # not tested here: ``walk`` asks ``to_goal``
+
+    def walk(v: int, k: int) -> int:
+        """From entry k of v's queue, without heap traffic while it holds the smallest key: the first
+        open candidate (-1 when the queue yields to the heap or runs out)."""
+        queue = queues.get(v)
+        if queue is None:
+            queue = queues[v] = build(v)
+        while k < len(queue.ids):
+            key = float(queue.keys[k])
+            if heap and key > heap[0][0]:
+                heapq.heappush(heap, (key, next(counter), v, k))
+                return -1
+            if queue.status is None:  # k is 0: nothing taken yet
+                unshadow(v, queue)
+                continue
+            x = int(queue.ids[k])
+            if x == g_id and v < n:
+                clear = to_goal(v)
+            else:
+                clear = not settled[x] and status_of(v, queue, k) != BLOCKED
+            if clear:
+                heapq.heappush(heap, (key, next(counter), v, k + 1))
+                return x
+            k += 1
+        return -1
 
     def status_of(v: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
+            # k itself is unknown and not settled, so it stays in the span
             span = np.arange(k, min(k + queue.batch, len(queue.ids)))
             span = span[(queue.status[span] == UNKNOWN) & ~settled[queue.ids[span]]]
-            span = np.union1d(span, [k])
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             a_id, ends = int(vid[v]), queue.ids[span]
+            if queue.chunks is None:
+                queue.chunks = active.chunks_by_distance(pos[v])
+            chunk_order, chunk_dist = queue.chunks
 
             def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 blocker = np.empty(len(sel), dtype=np.intp)
                 found = active.fan_status(
-                    pos[v], a_id, pos[ends[sel]], vid[ends[sel]], queue.chunk_order, queue.chunk_dist, blocker
+                    pos[v], a_id, pos[ends[sel]], vid[ends[sel]], chunk_order, chunk_dist, blocker
                 )
                 return found, blocker
 
@@ -154,25 +297,9 @@ def shortest_path(
     settle(s_id, 0.0, -1)
     while heap:
         _, _, v, k = heapq.heappop(heap)
-        queue = queues[v]
-        ids, keys, size = queue.ids, queue.keys, len(queue.ids)
-        while True:
-            # walk v's queue without heap traffic while it holds the smallest key
-            x = int(ids[k])
-            if not settled[x] and status_of(v, queue, k) != BLOCKED:
-                break
-            k += 1
-            if k == size:
-                x = -1
-                break
-            if heap and keys[k] > heap[0][0]:
-                heapq.heappush(heap, (float(keys[k]), next(counter), v, k))
-                x = -1
-                break
+        x = walk(v, k)
         if x < 0:
             continue
-        if k + 1 < size:
-            heapq.heappush(heap, (float(keys[k + 1]), next(counter), v, k + 1))
         if x == g_id:
             parent[x] = v
             path = [x]

@@ -24,6 +24,9 @@ from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 8.0
+# the staged segment test's first ring, in chunk scales: the search's shadow envelopes rule out most
+# segments that the nearest obstacles block, so a smaller ring seldom spares a segment the next one
+FIRST_RING = 8.0
 SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 SIDE_TEST_PAIRS = 48  # (segment, chunk) pairs above which chunks beside a segment's line are left out first
@@ -51,7 +54,9 @@ class Scene:
     chunk_stop: np.ndarray
     chunk_entity: np.ndarray
     chunk_box: np.ndarray  # (C, 4) minx, miny, maxx, maxy
-    chunk_scale: float  # a typical chunk size: the first ring radius of the staged test
+    chunk_corners: np.ndarray  # (C, CHUNK, 2) the chunk's vertices, the last repeated to fill the row
+    chunk_whole: np.ndarray  # (C,) bool: the chunk is a whole convex obstacle (it can cast a shadow envelope)
+    chunk_scale: float  # a typical chunk size: the unit of the staged test's ring radii
     entity_start: np.ndarray  # first vertex id of each entity (fence region last)
     entity_stop: np.ndarray
     convex: np.ndarray  # (len(entities) + 1,) bool: a single convex ring (the fence region: False)
@@ -99,6 +104,11 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_start = chunk_stop = np.zeros(0, dtype=np.intp)
         box = np.zeros((0, 4))
         scale = 1.0
+    convex = np.append(_convex(turn, ring, vertex_entity, len(entities)), False)
+    entity_start = np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left")
+    entity_stop = np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right")
+    owner = vertex_entity[chunk_start] if m else np.zeros(0, dtype=np.intp)
+    whole = convex[owner] & (entity_stop[owner] - entity_start[owner] == chunk_stop - chunk_start)
     scene = Scene(
         entities=entities,
         region=blocked.region,
@@ -114,10 +124,12 @@ def build_scene(blocked: Blocked) -> Scene:
         chunk_stop=chunk_stop,
         chunk_entity=vertex_entity[chunk_start],
         chunk_box=box,
+        chunk_corners=vertex[np.minimum(chunk_start[:, None] + np.arange(CHUNK), chunk_stop[:, None] - 1)],
+        chunk_whole=whole,
         chunk_scale=scale,
-        entity_start=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="left"),
-        entity_stop=np.searchsorted(vertex_entity, np.arange(len(entities) + 1), side="right"),
-        convex=np.append(_convex(turn, ring, vertex_entity, len(entities)), False),
+        entity_start=entity_start,
+        entity_stop=entity_stop,
+        convex=convex,
     )
     for item in fields(scene):
         value = getattr(scene, item.name)
@@ -142,6 +154,22 @@ def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count
 
 
 @dataclass(frozen=True, slots=True)
+class Envelope:
+    """The shadows of nearby convex obstacles seen from one node, merged over the angle: between
+    consecutive ``breaks`` (radians, -pi first, pi last) an end farther than ``far`` is hidden."""
+
+    breaks: np.ndarray  # (P + 1,) sorted
+    far: np.ndarray  # (P,) inf where no shadow falls
+
+
+def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """True for each end that ``envelope`` hides from ``a`` (``dist``: its distance from ``a``)."""
+    angle = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
+    piece = np.minimum(np.searchsorted(envelope.breaks, angle, side="right") - 1, len(envelope.far) - 1)
+    return dist > envelope.far[piece]
+
+
+@dataclass(frozen=True, slots=True)
 class Active:
     """The part of a scene one search uses: a subset of the blocked regions plus the fence region."""
 
@@ -152,6 +180,8 @@ class Active:
     chunk_box: np.ndarray
     chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
     chunk_entity: np.ndarray
+    chunk_corners: np.ndarray
+    chunk_whole: np.ndarray
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
 
@@ -206,6 +236,44 @@ class Active:
         ).any(axis=1)
         return hidden
 
+    def envelope(self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int) -> Envelope:
+        """The shadow envelope at ``a`` of the convex obstacles among the ``chunks`` chunks nearest it
+        that are one chunk each (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests,
+        for many obstacles at the cost of one look-up per end. Each obstacle's angular extent is narrowed
+        by SHADOW_EPS on both sides, so only ends strictly behind it are hidden."""
+        none = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
+        near = chunk_order[:chunks]
+        near = near[self.chunk_whole[near] & (self.chunk_entity[near] != own)]
+        if not len(near):
+            return none
+        rel = self.chunk_corners[near] - a
+        ang = np.arctan2(rel[..., 1], rel[..., 0])
+        base = ang[:, 0]
+        turn = (ang - base[:, None] + np.pi) % (2 * np.pi) - np.pi
+        reach = np.hypot(rel[..., 0], rel[..., 1])
+        far = reach.max(axis=1) + self.tol
+        lo = base + turn.min(axis=1) + SHADOW_EPS
+        hi = base + turn.max(axis=1) - SHADOW_EPS
+        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
+        proper = (hi > lo) & (reach.min(axis=1) > self.tol)
+        if not proper.any():
+            return none
+        lo, hi, far = lo[proper], hi[proper], far[proper]
+        # to [-pi, pi), splitting the extents that wrap round
+        shift = np.floor((lo + np.pi) / (2 * np.pi)) * (2 * np.pi)
+        lo, hi = lo - shift, hi - shift
+        wrap = hi > np.pi
+        lo = np.concatenate([lo, np.full(int(wrap.sum()), -np.pi)])
+        hi = np.concatenate([np.minimum(hi, np.pi), hi[wrap] - 2 * np.pi])
+        far = np.concatenate([far, far[wrap]])
+        order = np.argsort(far, kind="stable")
+        lo, hi, far = lo[order], hi[order], far[order]
+        breaks = np.sort(np.concatenate([[-np.pi, np.pi], lo, hi]))
+        mid = (breaks[:-1] + breaks[1:]) / 2.0
+        cover = (lo[None, :] < mid[:, None]) & (mid[:, None] < hi[None, :])
+        nearest = cover.argmax(axis=1)  # extents by far ascending: the first that covers casts the envelope
+        return Envelope(breaks, np.where(cover[np.arange(len(mid)), nearest], far[nearest], np.inf))
+
     def fan_status(
         self,
         a: np.ndarray,
@@ -231,7 +299,7 @@ class Active:
         reach = float(np.max(lengths, initial=0.0)) + self.tol
         stop = int(np.searchsorted(chunk_dist, reach, side="right"))
         begin = 0
-        radius = self.scene.chunk_scale
+        radius = self.scene.chunk_scale * FIRST_RING
         todo = np.arange(len(ends))
         while begin < stop and len(todo):
             end = min(stop, int(np.searchsorted(chunk_dist, radius, side="right")))
@@ -309,7 +377,11 @@ class Active:
         point or a row per segment) to the rows of ``b``. A long diagonal segment's box holds many
         chunks far from the segment itself; the side test keeps the pairs in proportion to its length.
         """
-        hit = (self.chunk_key[chunks][None, :, :] <= reach[:, None, :]).all(axis=2)
+        key = self.chunk_key[chunks]
+        # four comparisons of (segments, chunks), several times faster than one over a third axis
+        hit = key[:, 0] <= reach[:, 0:1]
+        for k in range(1, 4):
+            hit &= key[:, k] <= reach[:, k : k + 1]
         seg, col = np.nonzero(hit)
         if len(seg) > SIDE_TEST_PAIRS:
             near = _near_line(a if a.ndim == 1 else a[seg], b[seg], self.chunk_box[chunks[col]], grow)
@@ -359,6 +431,8 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_box=scene.chunk_box[chunks],
         chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
         chunk_entity=scene.chunk_entity[chunks],
+        chunk_corners=scene.chunk_corners[chunks],
+        chunk_whole=scene.chunk_whole[chunks],
         nodes=nodes,
         tol=tol,
     )
