@@ -4,9 +4,11 @@ No autopilot publishes its capacity: ArduPilot's MIS_TOTAL / FENCE_TOTAL / RALLY
 stored, not what fits, and PX4 has no such parameter. A vehicle tells only by refusing the upload's
 MISSION_COUNT with NO_SPACE (mavsdk: TOO_MANY_MISSION_ITEMS). So the companion compares every list with the
 autopilot's usual limit first, and names the count and that limit when the vehicle answers NO_SPACE below
-it. Usual limits: PX4 (dataman, v1.14+) 500 mission items, 64 fence items, 32 rally points; ArduPilot on a
-16 KB-storage flight controller about 718 mission items (15 bytes each) and 84 fence items; boards with
-more storage hold more, so a larger list is refused here but may fit a particular vehicle.
+it. Usual limits: PX4 (dataman, v1.14+) 500 mission items, 64 fence items, 32 rally points, fixed at build
+time; ArduPilot on a 16 KB-storage flight controller about 718 mission items (15 bytes each) and 84 fence
+items. An ArduPilot vehicle can keep its mission or fence on the microSD card instead (BRD_SD_MISSION /
+BRD_SD_FENCE, `missions.storage`): for a list over the usual limit that setting is read from the vehicle
+and its size decides.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from typing import Protocol
 from companion.errors import CapacityExceeded, VehicleRejected
 from companion.transfer import NAMES
 from missions.records import MissionItemRecord, MissionType
+from missions.storage import SD_STORAGE_PARAMS, sd_capacity
 
 USUAL_LIMITS: dict[tuple[str, MissionType], int] = {
     ("px4", MissionType.MISSION): 500,
@@ -36,6 +39,8 @@ class Uploads(Protocol):
     @property
     def autopilot(self) -> str: ...
 
+    async def setting(self, name: str) -> float | None: ...
+
     async def upload(
         self,
         mission_type: MissionType,
@@ -49,12 +54,49 @@ def usual_limit(autopilot: str, mission_type: MissionType) -> int | None:
     return USUAL_LIMITS.get((autopilot, MissionType(mission_type)))
 
 
-def check_capacity(autopilot: str, mission_type: MissionType, count: int) -> None:
-    """`CapacityExceeded` (exit 5) when `count` items exceed the autopilot's usual limit for the list."""
-    limit = usual_limit(autopilot, mission_type)
+def capacity(
+    autopilot: str, mission_type: MissionType, *, sd_kb: float | None = None
+) -> tuple[int | None, str]:
+    """The items the vehicle stores in the list (None: no known limit) and a phrase saying why;
+    `sd_kb`: an ArduPilot vehicle's microSD size for the list (BRD_SD_MISSION / BRD_SD_FENCE)."""
+    kind = MissionType(mission_type)
+    on_sd = sd_capacity(kind, sd_kb) if autopilot == "ardupilot" and sd_kb is not None else None
+    if on_sd is not None:
+        return (
+            on_sd,
+            f"a ardupilot vehicle with {SD_STORAGE_PARAMS[kind]} {sd_kb:g} kB stores at most {on_sd}",
+        )
+    limit = usual_limit(autopilot, kind)
+    said = f"a {autopilot} vehicle stores at most {limit}"
+    if autopilot == "ardupilot" and kind in SD_STORAGE_PARAMS:
+        setting = "not answered" if sd_kb is None else f"{sd_kb:g}"
+        said += f" on the board ({SD_STORAGE_PARAMS[kind]} {setting}: no microSD storage)"
+    return limit, said
+
+
+def check_capacity(
+    autopilot: str, mission_type: MissionType, count: int, *, sd_kb: float | None = None
+) -> None:
+    """`CapacityExceeded` (exit 5) when `count` items exceed what the vehicle stores in the list."""
+    limit, said = capacity(autopilot, mission_type, sd_kb=sd_kb)
     if limit is not None and count > limit:
-        what = NAMES[MissionType(mission_type)]
-        raise CapacityExceeded(what, count, f"a {autopilot} vehicle stores at most {limit}; nothing was sent")
+        raise CapacityExceeded(NAMES[MissionType(mission_type)], count, f"{said}; nothing was sent")
+
+
+async def vehicle_sd_kb(vehicle: Uploads, mission_type: MissionType, count: int) -> float | None:
+    """The microSD size an ArduPilot vehicle keeps the list in, read (once a session) only when `count`
+    exceeds the usual limit; None otherwise or when it does not answer."""
+    kind = MissionType(mission_type)
+    limit = usual_limit(vehicle.autopilot, kind)
+    if vehicle.autopilot != "ardupilot" or kind not in SD_STORAGE_PARAMS or limit is None or count <= limit:
+        return None
+    return await vehicle.setting(SD_STORAGE_PARAMS[kind])
+
+
+async def check_vehicle_capacity(vehicle: Uploads, mission_type: MissionType, count: int) -> None:
+    """`check_capacity` for the connected vehicle, its microSD setting included."""
+    sd_kb = await vehicle_sd_kb(vehicle, mission_type, count)
+    check_capacity(vehicle.autopilot, mission_type, count, sd_kb=sd_kb)
 
 
 async def upload_within_capacity(
@@ -65,15 +107,15 @@ async def upload_within_capacity(
     previous: Sequence[MissionItemRecord] | None = None,
 ) -> list:
     """Check the count, then upload and verify; a NO_SPACE refusal becomes `CapacityExceeded` naming the
-    count and the limit known for the autopilot. `previous`: the list the vehicle held, when known."""
-    check_capacity(vehicle.autopilot, mission_type, len(items))
+    count and the limit known for the vehicle. `previous`: the list the vehicle held, when known."""
+    sd_kb = await vehicle_sd_kb(vehicle, mission_type, len(items))
+    check_capacity(vehicle.autopilot, mission_type, len(items), sd_kb=sd_kb)
     try:
         return await vehicle.upload(mission_type, items, previous=previous)
     except VehicleRejected as exc:
         if getattr(exc.result, "name", exc.result) not in NO_SPACE_RESULTS:
             raise
-        limit = usual_limit(vehicle.autopilot, mission_type)
-        usual = f"below the usual {limit} of a {vehicle.autopilot} vehicle" if limit else "unknown"
-        what = NAMES[MissionType(mission_type)]
-        reason = f"it answered NO_SPACE (its limit is {usual}; nothing was stored)"
-        raise CapacityExceeded(what, len(items), reason) from exc
+        limit, said = capacity(vehicle.autopilot, mission_type, sd_kb=sd_kb)
+        known = f"its limit is lower than expected: {said}" if limit else "its limit is unknown"
+        reason = f"it answered NO_SPACE ({known}; nothing was stored)"
+        raise CapacityExceeded(NAMES[MissionType(mission_type)], len(items), reason) from exc

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 import missions
-from companion.capacity import check_capacity
+from companion.capacity import check_vehicle_capacity
 from companion.context import LiveContext, mission_track, read_context, vehicle_flavour
 from companion.files import DOCUMENT_SUFFIXES, check_outputs, save
 from companion.inflight import upload_repair
@@ -83,7 +83,7 @@ async def repair_and_upload(
     vehicle.log(
         f"re-routed the legs into items {list(repair.repaired_before)}: {repair.inserted} waypoints added"
     )
-    check_capacity(vehicle.autopilot, MissionType.MISSION, len(repair.items))
+    await check_vehicle_capacity(vehicle, MissionType.MISSION, len(repair.items))
     await confirm_replace(
         MissionType.MISSION, current, repair.items, autopilot=vehicle.autopilot, log=vehicle.log, ask=ask,
         dry_run=dry_run,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import missions
-from companion.capacity import check_capacity
+from companion.capacity import check_vehicle_capacity
 from companion.context import read_context, vehicle_flavour
 from companion.files import check_outputs, write_outputs
 from companion.inflight import upload_route
@@ -48,7 +48,7 @@ async def route_live(
     write_outputs(
         options.outputs, route, ctx.fence, title="companion route", log=vehicle.log, flavour=flavour
     )
-    check_capacity(vehicle.autopilot, MissionType.MISSION, len(items))
+    await check_vehicle_capacity(vehicle, MissionType.MISSION, len(items))
     current = await vehicle.download(MissionType.MISSION)
     replaced = await confirm_replace(
         MissionType.MISSION, current, items, autopilot=vehicle.autopilot, log=vehicle.log, ask=ask,

@@ -69,6 +69,7 @@ class VehicleSession:
         self.log = log
         self.link: MavlinkLink | None = None
         self.uploader: MavsdkUploader | None = None
+        self._settings: dict[str, float | None] = {}
 
     async def __aenter__(self) -> VehicleSession:
         try:
@@ -160,6 +161,14 @@ class VehicleSession:
             lambda s: s.home is not None, self.options.timeout_s, "HOME_POSITION"
         )
         return state.home
+
+    async def setting(self, name: str) -> float | None:
+        """One parameter that needs a reboot to change (a storage size), read once per session; None when
+        the vehicle does not answer it within `--timeout`."""
+        if name not in self._settings:
+            values = await self.link.read_params([name], timeout_s=self.options.timeout_s)
+            self._settings[name] = values.get(name)
+        return self._settings[name]
 
     async def download(self, mission_type: MissionType) -> list[MissionItemRecord]:
         """One list from the vehicle (mission, fence or rally), no longer than an autopilot stores; lost

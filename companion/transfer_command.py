@@ -8,7 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import missions
-from companion.capacity import check_capacity, upload_within_capacity
+from companion.capacity import check_vehicle_capacity, upload_within_capacity
 from companion.checks import LEG_TOLERANCE_M, check_path
 from companion.context import (
     LiveContext,
@@ -76,7 +76,7 @@ async def upload_live(
         kind = MissionType.MISSION
         ctx = await _check_mission(vehicle, records, DEFAULT_MARGIN_M if margin_m is None else margin_m)
         length_m, waypoints = mission_track(records, ctx.frame, ctx.position, autopilot=vehicle.autopilot)
-    check_capacity(vehicle.autopilot, kind, len(records))
+    await check_vehicle_capacity(vehicle, kind, len(records))
     current = await vehicle.download(kind)
     replaced = await confirm_replace(
         kind, current, records, autopilot=vehicle.autopilot, log=vehicle.log, ask=ask

@@ -19,6 +19,7 @@ from sim_harness.config import (
     DEFAULT_HOME,
     DEFAULT_MAX_ITEMS,
     DEFAULT_OUTS,
+    SD_FENCE_KB_MAX,
     Autopilot,
     Faults,
     VehicleConfig,
@@ -54,6 +55,16 @@ def _home(text: str) -> tuple[float, float, float]:
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         raise argparse.ArgumentTypeError(f"{text!r} is not a valid latitude, longitude")
     return lat, lon, alt
+
+
+def _sd_kb(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= SD_FENCE_KB_MAX:
+        raise argparse.ArgumentTypeError(f"expected a whole number of kB, 0..{SD_FENCE_KB_MAX}, got {text!r}")
+    return value
 
 
 def _endpoint(text: str) -> tuple[str, int]:
@@ -146,6 +157,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--max-items", type=int, default=DEFAULT_MAX_ITEMS, metavar="N", help="storage limit per list"
     )
+    parser.add_argument(
+        "--sd-fence-kb", type=_sd_kb, default=0, metavar="KB",
+        help="ArduPilot BRD_SD_FENCE: keep the fence in a KB-kilobyte microSD file (0-64; 4 holds 255 items)",
+    )  # fmt: skip
     parser.add_argument("--ground-speed", type=_positive, default=10.0, metavar="M_S", help="cruise speed")
     parser.add_argument("--climb-rate", type=_positive, default=3.0, metavar="M_S", help="climb/descent rate")
     parser.add_argument(
@@ -202,6 +217,7 @@ def _config(args: argparse.Namespace) -> VehicleConfig:
         speedup=args.speedup,
         seed=args.seed,
         max_items=args.max_items,
+        sd_fence_kb=args.sd_fence_kb,
         ground_speed_m_s=args.ground_speed,
         climb_rate_m_s=args.climb_rate,
         signing_key=args.signing_key,

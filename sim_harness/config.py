@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from missions.model import Autopilot, VehicleType, as_choice
+from missions.records import MissionType
+from missions.storage import sd_capacity
 from sim_harness.faults import Faults
 from sim_harness.netem import NetemConfig
 
@@ -20,6 +22,8 @@ DEFAULT_OUTS: tuple[tuple[str, int], ...] = (("127.0.0.1", 14540), ("127.0.0.1",
 
 DEFAULT_MAX_ITEMS = 500
 """Storage limit per list (mission, fence, rally), items."""
+SD_FENCE_KB_MAX = 64
+"""BRD_SD_FENCE's range: 0-64 kB."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,12 +46,22 @@ class VehicleConfig:
     speedup: float = 1.0
     seed: int = 0
     max_items: int = DEFAULT_MAX_ITEMS
+    sd_fence_kb: int = 0
+    """ArduPilot's BRD_SD_FENCE: the fence lives in a file of this many kB on the microSD card, which
+    stores `missions.storage.sd_capacity` items (0: the board's storage, `max_items`). PX4 has no such
+    setting: ignored there."""
     ground_speed_m_s: float = 10.0
     climb_rate_m_s: float = 3.0
     faults: Faults = field(default_factory=Faults)
     netem: NetemConfig | None = None
     """Seeded link faults (loss, duplicates, delay, corruption, blackhole) on every link, both ways."""
     signing_key: bytes | None = field(default=None, repr=False)
+
+    def capacity(self, mission_type: MissionType) -> int:
+        """The items the vehicle stores in a list: `max_items`, or what the microSD file holds."""
+        ardupilot_fence = self.autopilot == Autopilot.ARDUPILOT and mission_type == MissionType.FENCE
+        on_sd = sd_capacity(mission_type, self.sd_fence_kb) if ardupilot_fence else None
+        return self.max_items if on_sd is None else on_sd
 
     def __post_init__(self) -> None:
         if self.signing_key is not None and len(self.signing_key) != 32:
@@ -62,4 +76,6 @@ class VehicleConfig:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if self.max_items < 1:
             raise ValueError(f"max_items must be >= 1, got {self.max_items!r}")
+        if not 0 <= self.sd_fence_kb <= SD_FENCE_KB_MAX:
+            raise ValueError(f"sd_fence_kb must be 0..{SD_FENCE_KB_MAX}, got {self.sd_fence_kb!r}")
         object.__setattr__(self, "outs", tuple((str(h), int(p)) for h, p in self.outs))

@@ -48,6 +48,7 @@ class VehicleCore:
         self.ardupilot = ardupilot = config.autopilot == Autopilot.ARDUPILOT
         self.transfer = MissionTransfer(
             max_items=config.max_items,
+            capacity={kind: config.capacity(kind) for kind in (MissionType.MISSION, MissionType.FENCE)},
             flavour=ARDUPILOT_FLAVOUR if ardupilot else PX4_FLAVOUR,
             reject_uploads=config.faults.reject_uploads,
             tamper_readback=config.faults.tamper_readback,
@@ -66,6 +67,7 @@ class VehicleCore:
             {"ground_speed": flight.ground_speed_m_s, "climb_rate": flight.climb_rate_m_s,
              "takeoff_alt": flight.takeoff_alt_m, "rtl_alt": flight.rtl_alt_m},
             config.vehicle_type,
+            fixed={"BRD_SD_FENCE": config.sd_fence_kb},
         )  # fmt: skip
         self.counters: Counter[str] = Counter()
         self.plan_ids: Counter[int] = Counter()

@@ -48,6 +48,7 @@ ARDUPILOT_PARAMS = (
     ParamSpec("FENCE_ENABLE", True),
     ParamSpec("FENCE_ACTION", True),
     ParamSpec("SYSID_THISMAV", True),
+    ParamSpec("BRD_SD_FENCE", True),
 )
 NAVIGATION_PARAMS = {
     (Autopilot.PX4, VehicleType.COPTER): (ParamSpec("NAV_ACC_RAD", False),),
@@ -74,8 +75,9 @@ NAVIGATION_DEFAULTS = {
 WP_RADIUS_DEFAULTS = {VehicleType.ROVER: 2.0, VehicleType.PLANE: 90.0}
 """ArduRover WP_RADIUS 2 m, ArduPlane WP_RADIUS 90 m (ArduPlane config.h WP_RADIUS_DEFAULT)."""
 FIXED_VALUES = {"GF_ACTION": 0, "MAV_SYS_ID": 1, "MAV_COMP_ID": 1, "FENCE_ENABLE": 1, "FENCE_ACTION": 0,
-                "SYSID_THISMAV": 1}  # fmt: skip
-"""The parameters that drive nothing: fence action 0 = report only, which is what the harness does."""
+                "SYSID_THISMAV": 1, "BRD_SD_FENCE": 0}  # fmt: skip
+"""The parameters that drive nothing: fence action 0 = report only, which is what the harness does;
+BRD_SD_FENCE (kB of microSD fence storage, `VehicleConfig.sd_fence_kb`) sizes the fence, fixed at start."""
 
 
 def _default(autopilot: Autopilot, vehicle_type: VehicleType, name: str) -> float:
@@ -88,8 +90,14 @@ class Parameters:
     """Parameter values by name, with the flavour's wire encoding."""
 
     def __init__(
-        self, autopilot: Autopilot, roles: dict[str, float], vehicle_type: VehicleType = VehicleType.COPTER
+        self,
+        autopilot: Autopilot,
+        roles: dict[str, float],
+        vehicle_type: VehicleType = VehicleType.COPTER,
+        *,
+        fixed: dict[str, float] | None = None,
     ) -> None:
+        """`fixed`: values of the flavour's parameters that the configuration sets (others: defaults)."""
         autopilot, vehicle_type = Autopilot(autopilot), VehicleType(vehicle_type)
         self.bytewise = autopilot == Autopilot.PX4
         self.specs = (PX4_PARAMS if self.bytewise else ARDUPILOT_PARAMS) + NAVIGATION_PARAMS[
@@ -102,7 +110,7 @@ class Parameters:
             value = (
                 role_value * spec.scale
                 if role_value is not None
-                else _default(autopilot, vehicle_type, spec.name)
+                else (fixed or {}).get(spec.name, _default(autopilot, vehicle_type, spec.name))
             )
             self.values[spec.name] = round(value) if spec.integer else float(value)
 

@@ -220,12 +220,15 @@ class MissionTransfer:
         self,
         *,
         max_items: int,
+        capacity: dict[MissionType, int] | None = None,
         flavour: Flavour = PX4_FLAVOUR,
         reject_uploads: MissionResult | None = None,
         tamper_readback: bool = False,
         home: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         self.max_items = max_items
+        self.capacity = dict(capacity or {})
+        """Per list, when it differs from `max_items` (ArduPilot's fence on the microSD card)."""
         self.flavour = flavour
         self.faults = Faults(reject_uploads=reject_uploads, tamper_readback=tamper_readback)
         self.home = home
@@ -344,7 +347,7 @@ class MissionTransfer:
             upload.next_request_s = now_s + self.flavour.retry_s
             return Output(sends=[self._request(upload)])
         self._upload = None
-        if message.count > self.max_items:
+        if message.count > self.capacity.get(kind, self.max_items):
             return Output(
                 sends=[Send(peer, MissionAck(MissionResult.NO_SPACE, kind))],
                 events=[UploadFailed(kind, MissionResult.NO_SPACE, peer)],

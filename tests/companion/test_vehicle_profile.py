@@ -165,3 +165,44 @@ def test_profile_json_names_sources():
         "turn_radius_m": 30.0, "turn_from": "default",
     }  # fmt: skip
     assert VehicleProfile(missions.VehicleType.COPTER).to_json()["turn_radius_m"] is None
+
+
+@pytest.mark.parametrize(
+    ("kind", "size_kb", "limit"),
+    [(MissionType.FENCE, 1, 128), (MissionType.FENCE, 4, 255), (MissionType.FENCE, 64, 255),
+     (MissionType.MISSION, 1, 68), (MissionType.MISSION, 64, 4368)],
+)  # fmt: skip
+def test_an_ardupilot_list_on_microsd_holds_what_its_file_size_holds(kind, size_kb, limit):
+    """AC_PolyFence_loader: bytes / 8, at most 255; AP_Mission: (bytes - 4) / 15; at most 0xFFFF bytes. A
+    small file holds fewer than the board: the setting decides either way."""
+    check_capacity("ardupilot", kind, limit, sd_kb=size_kb)
+    with pytest.raises(CapacityExceeded) as refused:
+        check_capacity("ardupilot", kind, limit + 1, sd_kb=size_kb)
+    assert f"BRD_SD_{'FENCE' if kind == MissionType.FENCE else 'MISSION'} {size_kb} kB" in str(refused.value)
+    assert f"at most {limit};" in str(refused.value)
+
+
+class _SdVehicle(_Vehicle):
+    """An ArduPilot vehicle whose fence lives on microSD: it answers BRD_SD_FENCE."""
+
+    def __init__(self, size_kb: float | None) -> None:
+        super().__init__("ardupilot")
+        self.size_kb = size_kb
+        self.asked: list[str] = []
+
+    async def setting(self, name):
+        self.asked.append(name)
+        return self.size_kb if name == "BRD_SD_FENCE" else None
+
+
+def test_the_microsd_setting_is_read_only_for_a_list_over_the_usual_limit():
+    fence = [object()] * 227
+    on_sd = _SdVehicle(4)
+    asyncio.run(upload_within_capacity(on_sd, MissionType.FENCE, fence[:84]))
+    assert on_sd.asked == [] and on_sd.uploads == [84]
+    asyncio.run(upload_within_capacity(on_sd, MissionType.FENCE, fence))
+    assert on_sd.asked == ["BRD_SD_FENCE"] and on_sd.uploads == [84, 227]
+    for board in (_SdVehicle(0), _SdVehicle(None)):
+        with pytest.raises(CapacityExceeded) as refused:
+            asyncio.run(upload_within_capacity(board, MissionType.FENCE, fence))
+        assert board.uploads == [] and "at most 84 on the board (BRD_SD_FENCE" in str(refused.value)
