@@ -18,8 +18,11 @@ the test suite (one cell is, as a smoke test).
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import contextlib
 import itertools
 import json
+import multiprocessing
 import socket
 import statistics
 import subprocess
@@ -39,9 +42,10 @@ from sim_harness.runner import VehicleThread
 
 OUTAGE_S = 5.0
 OUTAGE_LEAD_S = 0.02
-"""The outage row's blackhole starts this long before the clean row's first MISSION_COUNT. The vehicle
-starts only once the companion listens, so the transfer comes at about the same time in every run (within
-a few tens of ms); an upload and its read-back take 50-500 ms on loopback, so the outage lands on them."""
+"""The outage row's blackhole starts this long before the clean row's median first MISSION_COUNT. The
+vehicle starts only once the companion listens, so the transfer comes at about the same time in every run
+(within a few tens of ms); an upload and its read-back take 50-500 ms on loopback, so the outage lands on
+them."""
 MISSION_ITEMS = 30
 FLAVOURS = ("px4", "ardupilot")
 COMMANDS = ("route", "mission upload", "fence upload")
@@ -68,15 +72,33 @@ CASES: tuple[Case, ...] = (
 )
 
 
+SD_FENCE_KB = 4
+"""The ArduPilot vehicle keeps its fence on the microSD card (BRD_SD_FENCE 4 kB: 255 items), so the 227-item
+fence fits; on the board's own storage ArduPilot holds about 84 fence items (`missions.storage`)."""
+PX4_FENCE_ITEMS = 64
+"""PX4's dataman stores 64 fence items, fixed at build time: its fence row uses the largest fence that fits,
+cut from the same many_zones fence (its inclusion zone and the first exclusion zones)."""
+
+
+FENCE_TEXT = (
+    f"227 items (61 zones) to ArduPilot with the fence on microSD (BRD_SD_FENCE {SD_FENCE_KB} kB), "
+    f"{PX4_FENCE_ITEMS} items (the most PX4 stores) to PX4"
+)
+
+
 @dataclass(frozen=True, slots=True)
 class Files:
     """The inputs every run shares: the vehicle's preload (demo fence, an old 3-item mission), the 30-item
-    mission, the 227-item fence and the route's target."""
+    mission, the fences (227 items for ArduPilot, 64 for PX4) and the route's target."""
 
     preload: Path
     mission: Path
     fence: Path
+    fence_px4: Path
     target: tuple[float, float]
+
+    def fence_for(self, flavour: str) -> Path:
+        return self.fence_px4 if flavour == "px4" else self.fence
 
 
 @dataclass(frozen=True, slots=True)
@@ -107,6 +129,8 @@ class Profile:
     flavours: Sequence[str] = FLAVOURS
     timeout_s: float = 10.0
     """The companion's --timeout (its default)."""
+    jobs: int = 1
+    """Runs at once (each its own companion, vehicle and port)."""
 
 
 @dataclass
@@ -137,7 +161,25 @@ def make_files(directory: Path) -> Files:
     zones = missions.load_scenario(str(missions.example_path("many_zones.yaml")))
     fence = directory / "fence227.plan"
     missions.save_document(str(fence), missions.PlanDocument(mission=None, fence=zones.fence, rally=()))
-    return Files(preload, mission, fence, demo.goal)
+    fence_px4 = directory / f"fence{PX4_FENCE_ITEMS}.plan"
+    small = missions.PlanDocument(mission=None, fence=_cut_fence(zones.fence, PX4_FENCE_ITEMS), rally=())
+    missions.save_document(str(fence_px4), small)
+    return Files(preload, mission, fence, fence_px4, demo.goal)
+
+
+def _cut_fence(fence: missions.Fence, items: int) -> missions.Fence:
+    """The inclusion zones and the first exclusion polygons that fit, then circles to make exactly `items`."""
+    kept = replace(fence, exclusion_polygons=(), exclusion_circles=())
+    for polygon in fence.exclusion_polygons:
+        grown = replace(kept, exclusion_polygons=(*kept.exclusion_polygons, polygon))
+        if len(missions.fence_to_items(grown)) > items:
+            break
+        kept = grown
+    circles = items - len(missions.fence_to_items(kept))
+    kept = replace(kept, exclusion_circles=fence.exclusion_circles[:circles])
+    if len(missions.fence_to_items(kept)) != items:
+        raise AssertionError(f"cut the fence to {len(missions.fence_to_items(kept))} items, not {items}")
+    return kept
 
 
 def _mission30(demo: missions.Scenario, frame: missions.LocalFrame) -> missions.Mission:
@@ -166,18 +208,33 @@ def _free_udp_port() -> int:
         return sock.getsockname()[1]
 
 
-def _companion_argv(command: str, files: Files, port: int, timeout_s: float) -> list[str]:
+def _companion_argv(command: str, files: Files, port: int, timeout_s: float, flavour: str) -> list[str]:
     link = ["--connect", f"udpin://127.0.0.1:{port}", "--timeout", f"{timeout_s:g}", "--json"]
     if command == "route":
         lat, lon = files.target
         return ["route", f"--to={lat!r},{lon!r}", *link]
     what = command.split()[0]
-    return [what, "upload", str(files.mission if what == "mission" else files.fence), *link]
+    return [what, "upload", str(files.mission if what == "mission" else files.fence_for(flavour)), *link]
+
+
+def _vehicle_argv(flavour: str, files: Files, port: int, seed: int) -> list[str]:
+    """The `sim-harness` flags of every run's vehicle (the case's link faults come after)."""
+    argv = [
+        "--autopilot",
+        flavour,
+        "--plan",
+        str(files.preload),
+        "--out",
+        f"127.0.0.1:{port}",
+        "--seed",
+        str(seed),
+    ]
+    return argv + (["--sd-fence-kb", str(SD_FENCE_KB)] if flavour == "ardupilot" else [])
 
 
 def _expected(command: str, files: Files, flavour: str) -> tuple[MissionType, list[MissionItemRecord] | None]:
     if command == "fence upload":
-        doc = missions.load_document(str(files.fence))
+        doc = missions.load_document(str(files.fence_for(flavour)))
         return MissionType.FENCE, list(missions.fence_to_items(doc.fence))
     if command == "mission upload":
         doc = missions.load_document(str(files.mission))
@@ -199,12 +256,11 @@ def run_once(
     flags = list(case.flags)
     if flags == ["OUTAGE"]:
         flags = ["--blackhole-at", f"{outage_at_s if outage_at_s is not None else 1.5:.3f}:{OUTAGE_S:g}"]
-    argv = ["--autopilot", flavour, "--plan", str(files.preload), "--out", f"127.0.0.1:{port}",
-            "--seed", str(seed), *flags]  # fmt: skip
+    argv = [*_vehicle_argv(flavour, files, port, seed), *flags]
     kind, expected = _expected(command, files, flavour)
     config = config_from_argv(argv)
     process = subprocess.Popen(
-        [sys.executable, "-m", "companion", *_companion_argv(command, files, port, timeout_s)],
+        [sys.executable, "-m", "companion", *_companion_argv(command, files, port, timeout_s, flavour)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     stderr = _Lines(process.stderr)
@@ -303,23 +359,64 @@ def _json(out: str) -> dict | None:
 
 
 def run_table(profile: Profile, *, progress=print) -> Table:
-    """Every cell and seed, the no-fault row first (it times the outage row's blackhole)."""
+    """Every cell and seed, the no-fault row first (it times the outage row's blackhole); with
+    `profile.jobs` > 1 that many runs at once, each in its own process (and on its own port)."""
     table = Table()
-    outage: dict[tuple[str, str], float] = {}
+    starts: dict[tuple[str, str], list[float]] = {}
+    clean = [case for case in profile.cases if not case.flags]
+    faulty = [case for case in profile.cases if case.flags]
     with tempfile.TemporaryDirectory(prefix="link-faults-") as tmp:
         files = make_files(Path(tmp))
-        cells = itertools.product(profile.cases, profile.commands, profile.flavours, range(profile.seeds))
-        for case, command, flavour, seed in cells:
-            run = run_once(
-                case, command, flavour, seed, files, cap_s=profile.cap_s, timeout_s=profile.timeout_s,
-                outage_at_s=outage.get((command, flavour)),
-            )  # fmt: skip
-            if not case.flags and run.transfer_s is not None:
-                outage.setdefault((command, flavour), max(0.0, run.transfer_s[0] - OUTAGE_LEAD_S))
-            table.runs.append(run)
-            verdict = "ok" if run.success else run.note
-            progress(f"{case.name} | {command} | {flavour} | seed {seed}: {run.seconds:.1f} s {verdict}")
+        with _runner(profile.jobs) as run_all:
+            for cases in (clean, faulty):
+                cells = itertools.product(cases, profile.commands, profile.flavours, range(profile.seeds))
+                jobs = [
+                    (case, command, flavour, seed, files, profile.cap_s, profile.timeout_s,
+                     _outage_at(starts.get((command, flavour))))
+                    for case, command, flavour, seed in cells
+                ]  # fmt: skip
+                for run in run_all(jobs):
+                    if cases is clean and run.transfer_s is not None:
+                        starts.setdefault((run.command, run.flavour), []).append(run.transfer_s[0])
+                    table.runs.append(run)
+                    verdict = "ok" if run.success else run.note
+                    progress(
+                        f"{run.case} | {run.command} | {run.flavour} | seed {run.seed}: "
+                        f"{run.seconds:.1f} s {verdict}"
+                    )
+    order = {(c.name, m, f): i for i, (c, m, f) in enumerate(itertools.product(
+        profile.cases, profile.commands, profile.flavours))}  # fmt: skip
+    table.runs.sort(key=lambda r: (order[(r.case, r.command, r.flavour)], r.seed))
     return table
+
+
+def _outage_at(starts: list[float] | None) -> float | None:
+    """When the outage row's blackhole starts: just before the clean row's median first MISSION_COUNT."""
+    return None if not starts else max(0.0, statistics.median(starts) - OUTAGE_LEAD_S)
+
+
+def _run_job(job: tuple) -> Run:
+    case, command, flavour, seed, files, cap_s, timeout_s, outage_at_s = job
+    return run_once(
+        case, command, flavour, seed, files, cap_s=cap_s, timeout_s=timeout_s, outage_at_s=outage_at_s
+    )
+
+
+@contextlib.contextmanager
+def _runner(jobs: int):
+    """A function from a list of jobs to their runs as they finish: in this process one after the other,
+    or in `jobs` worker processes (spawned: the vehicle threads never cross a fork)."""
+    if jobs <= 1:
+        yield lambda batch: map(_run_job, batch)
+        return
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+
+        def run_all(batch):
+            futures = [pool.submit(_run_job, job) for job in batch]
+            return (future.result() for future in concurrent.futures.as_completed(futures))
+
+        yield run_all
 
 
 def _cell_text(runs_by_flavour: dict[str, list[Run]]) -> str:
@@ -340,6 +437,7 @@ def render(table: Table, profile: Profile) -> str:
     flavours = " · ".join({"px4": "PX4", "ardupilot": "ArduPilot"}[f] for f in profile.flavours)
     lines = [
         f"Successes ({flavours}) out of {profile.seeds} seed(s), median seconds of the successful runs.",
+        f"`fence upload`: {FENCE_TEXT}.",
         "",
         "| case | " + " | ".join(f"`{c}`" for c in profile.commands) + " |",
         "|---|" + "---|" * len(profile.commands),
@@ -363,17 +461,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="one seed, a 60 s cap per run")
     parser.add_argument("--seeds", type=int, metavar="N", help="seeds per cell (default 5; --quick: 1)")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write every run as JSON lines")
+    parser.add_argument(
+        "--cap", type=float, metavar="S", help="seconds before a run is killed (240; --quick 60)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=1, metavar="N", help="runs at once, each in its own process"
+    )
+    parser.add_argument("--case", action="append", metavar="TEXT", help="only the rows whose name holds TEXT")
     args = parser.parse_args(argv)
     seeds = args.seeds if args.seeds is not None else (1 if args.quick else 5)
-    if seeds < 1:
-        parser.error("--seeds must be >= 1")
-    profile = Profile(seeds=seeds, cap_s=60.0 if args.quick else 240.0)
+    if seeds < 1 or args.jobs < 1:
+        parser.error("--seeds and --jobs must be >= 1")
+    cap_s = args.cap if args.cap is not None else (60.0 if args.quick else 240.0)
+    cases = [c for c in CASES if not args.case or any(text in c.name for text in args.case)]
+    if not cases:
+        parser.error(f"no case matches {args.case}; the cases: {', '.join(c.name for c in CASES)}")
+    profile = Profile(seeds=seeds, cap_s=cap_s, jobs=args.jobs, cases=cases)
     started = time.monotonic()
     table = run_table(profile, progress=lambda line: print(line, file=sys.stderr, flush=True))
     if args.json is not None:
         args.json.write_text("".join(json.dumps(r.to_json()) + "\n" for r in table.runs), encoding="utf-8")
     print(render(table, profile))
-    print(f"\n{len(table.runs)} runs in {time.monotonic() - started:.0f} s.")
+    elapsed = time.monotonic() - started
+    print(f"\n{len(table.runs)} runs in {elapsed:.0f} s, {profile.jobs} at a time, {cap_s:g} s cap per run.")
     return 0
 
 
