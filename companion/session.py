@@ -21,7 +21,7 @@ from companion.mavsdk_client import MavsdkUploader
 from companion.raw_bridge import RawBridge
 from companion.uploader import download_retrying, upload_verified
 from companion.urls import Endpoint
-from companion.vehicle_data import download_bounded, vehicle_fence
+from companion.vehicle_data import BoundedDownloads, download_bounded, vehicle_fence
 from missions.records import MissionItemRecord, MissionType
 
 Log = Callable[[str], None]
@@ -203,7 +203,7 @@ class VehicleSession:
         """Upload, read back and verify, retrying within the deadline; returns the read-back. `previous`
         (the list the vehicle held, when known) lets a failure say whether the vehicle still holds it."""
         return await upload_verified(
-            self.uploader,
+            BoundedDownloads(self.link, self.uploader),
             mission_type,
             items,
             autopilot=self.autopilot,

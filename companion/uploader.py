@@ -14,7 +14,7 @@ from typing import Protocol
 
 from companion import transfer
 from companion.compare import first_difference
-from companion.errors import ConnectionTimeout, TransferLost, VehicleProtocolError
+from companion.errors import BadVehicleData, ConnectionTimeout, TransferLost, VehicleProtocolError
 from companion.mavsdk_client import MavsdkUploader, Progress, stderr_line
 from companion.mavsdk_support import from_mavsdk, to_mavsdk
 from missions.records import MissionItemRecord, MissionType
@@ -146,6 +146,8 @@ async def _carry_out(
         return transfer.LinkBack()
     except TransferLost as exc:
         return transfer.Lost(exc)
+    except BadVehicleData:
+        raise  # nonsense from the vehicle (exit 9): neither a refusal to retry nor silence
     except VehicleProtocolError as exc:
         return transfer.Refused(exc)
     except ConnectionTimeout as exc:

@@ -142,13 +142,36 @@ async def announced_count(
 
 
 async def download_bounded(
-    reader: Reader, uploader: Downloader, mission_type: MissionType
+    reader: Reader, uploader: Downloader, mission_type: MissionType, **options: Any
 ) -> list[MissionItemRecord]:
-    """`uploader.download`, refused with `BadVehicleData` before any item is fetched when the vehicle
-    announces more items than `MAX_ITEMS` (`announced_count`), and checked again once the list is in."""
+    """`uploader.download(mission_type, **options)`, refused with `BadVehicleData` before any item is
+    fetched when the vehicle announces more items than `MAX_ITEMS` (`announced_count`), and checked again
+    once the list is in."""
     count = await announced_count(reader, mission_type)
     if count is not None:
         check_count(mission_type, count)
-    items = await uploader.download(mission_type)
+    items = await uploader.download(mission_type, **options)
     check_count(mission_type, len(items))
     return items
+
+
+class BoundedDownloads:
+    """The mission-protocol side (`MavsdkUploader`) with every download bounded as `download_bounded`,
+    the read-backs of an upload's verification included: a vehicle that answers an upload and then
+    announces 65,535 items is refused (exit 9) before its first item, not downloaded for minutes."""
+
+    def __init__(self, reader: Reader, uploader: Any) -> None:
+        self._reader = reader
+        self._uploader = uploader
+        self.url = getattr(uploader, "url", "vehicle")
+
+    async def upload(
+        self, mission_type: MissionType, items: Sequence[MissionItemRecord], **options: Any
+    ) -> None:
+        await self._uploader.upload(mission_type, items, **options)
+
+    async def download(self, mission_type: MissionType, **options: Any) -> list[MissionItemRecord]:
+        return await download_bounded(self._reader, self._uploader, mission_type, **options)
+
+    async def wait_connected(self, timeout_s: float) -> None:
+        await self._uploader.wait_connected(timeout_s)

@@ -222,6 +222,46 @@ def test_a_count_of_65535_is_refused_before_any_item_is_fetched(capsys, tmp_path
     assert not out.exists()
 
 
+class ReadBackCountPeer(CountPeer):
+    """A `CountPeer` that holds an empty list until it accepts an upload (it asks for every item in turn
+    and ACKs the last), and announces 65,535 items only for the read-back that follows."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.uploaded = False
+        self.upload_count = 0
+
+    def _answer(self, msg) -> None:
+        mav, kind = self.conn.mav, msg.get_type()
+        to = (msg.get_srcSystem(), msg.get_srcComponent())
+        if kind == "MISSION_REQUEST_LIST" and not self.uploaded:
+            mav.mission_count_send(*to, 0, msg.mission_type)
+        elif kind == "MISSION_COUNT":
+            self.upload_count = msg.count
+            mav.mission_request_int_send(*to, 0, msg.mission_type)
+        elif kind == "MISSION_ITEM_INT" and self.upload_count:
+            if msg.seq + 1 < self.upload_count:
+                mav.mission_request_int_send(*to, msg.seq + 1, msg.mission_type)
+            else:
+                self.uploaded, self.upload_count = True, 0
+                mav.mission_ack_send(*to, 0, msg.mission_type)
+        else:
+            super()._answer(msg)
+
+
+def test_a_count_of_65535_in_an_uploads_read_back_is_refused_before_any_item(capsys, tmp_path):
+    """The verification's read-back is bounded like a plain download: exit 9 at once, no item fetched."""
+    path = tmp_path / "fence.plan"
+    missions.save_document(str(path), missions.PlanDocument(mission=None, fence=CONCAVE.fence, rally=()))
+    with ReadBackCountPeer() as peer:
+        started = time.monotonic()
+        line = _refused(["fence", "upload", str(path), *_link(peer.port)], capsys)
+        elapsed = time.monotonic() - started
+    assert peer.uploaded and "announced 65,535 items" in line, line
+    assert peer.item_requests == 0
+    assert elapsed < 5.0
+
+
 def test_run_logs_a_count_of_65535_and_keeps_serving():
     log: list[str] = []
     with CountPeer() as peer:
@@ -235,3 +275,4 @@ def test_run_logs_a_count_of_65535_and_keeps_serving():
     assert counts.errors >= 2 and counts.uploads == 0, log
     assert len([line for line in log if "announced 65,535" in line]) == 1, log
     assert log[-1] == "stopped"
+
