@@ -18,7 +18,7 @@ from companion.replace import Ask, confirm_replace
 from companion.results import RepairResult
 from companion.resume import flying_seq
 from companion.session import VehicleSession
-from companion.vehicle_data import check_mission_items, vehicle_mission
+from companion.vehicle_data import check_mission_items, check_writable, vehicle_mission
 from missions.records import MissionItemRecord, MissionType
 
 
@@ -102,14 +102,19 @@ async def repair_live(
     ctx = await read_context(vehicle, options)
     current = await vehicle.download(MissionType.MISSION)
     check_mission_items(current)
+    for path in options.outputs:  # before anything is uploaded: the repair keeps every item's command
+        check_writable(current, path)
     repair, uploaded = await repair_and_upload(vehicle, ctx, current, options, dry_run=dry_run, ask=ask)
     if repair is None:
         return RepairResult(items=len(current), repaired_legs=(), inserted=0, uploaded=uploaded,
                             verified=uploaded, method=options.method)  # fmt: skip
-    mission = vehicle_mission(repair.items, autopilot=vehicle.autopilot)
-    mission = replace(mission, home=ctx.home_waypoint)  # HOME_POSITION, also for PX4 (no home in its list)
-    for path in options.outputs:
-        save(path, vehicle_flavour(vehicle.state).document(mission, ctx.fence))
+    if options.outputs:
+        mission = vehicle_mission(repair.items, autopilot=vehicle.autopilot)
+        mission = replace(
+            mission, home=ctx.home_waypoint
+        )  # HOME_POSITION, also for PX4 (no home in its list)
+        for path in options.outputs:
+            save(path, vehicle_flavour(vehicle.state).document(mission, ctx.fence))
     length_m, waypoints = mission_track(repair.items, ctx.frame, ctx.position, autopilot=vehicle.autopilot)
     return RepairResult(
         items=len(repair.items),

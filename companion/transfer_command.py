@@ -26,7 +26,7 @@ from companion.reach import check_reach, latlon_text
 from companion.replace import Ask, confirm_replace
 from companion.results import TransferResult
 from companion.session import VehicleSession
-from companion.vehicle_data import vehicle_mission
+from companion.vehicle_data import check_mission_items, check_writable, vehicle_mission
 from missions.records import MissionItemRecord, MissionType
 
 
@@ -44,6 +44,8 @@ async def download_live(vehicle: VehicleSession, what: str, path: str) -> Transf
         doc = flavour.document(None if home is None else missions.Mission((), home=home), fence)
     else:
         items = await vehicle.download(MissionType.MISSION)
+        check_mission_items(items)
+        check_writable(items, path)
         home = await written_home(vehicle, path)  # HOME_POSITION: PX4's list has no home, ArduPilot's seq 0
         mission = replace(vehicle_mission(items, autopilot=vehicle.autopilot), home=home)
         doc = flavour.document(mission, missions.Fence())

@@ -17,9 +17,9 @@ from collections.abc import Sequence
 from typing import Any, Protocol
 
 import missions
-from companion.errors import BadVehicleData
+from companion.errors import BadVehicleData, InputError
 from companion.vehicle_state import VehicleState, lat_lon_ok
-from missions.commands import leg_end_e7
+from missions.commands import DO_JUMP, MISSION_COMMANDS, leg_end_e7
 from missions.convert import FRAME_TO_ALTITUDE_FRAME
 from missions.records import MissionItemRecord, MissionResult, MissionType
 
@@ -85,6 +85,21 @@ def _mission_item_fault(item: MissionItemRecord, index: int) -> str | None:
     if not math.isfinite(item.z):
         return f"altitude {item.z!r} is not a finite number"
     return None
+
+
+def check_writable(items: Sequence[MissionItemRecord], path: str) -> None:
+    """`InputError` (exit 7) when the mission holds a command the mission files do not carry: DO_JUMP, whose
+    target seq a conversion between the autopilots' numberings would get wrong, or a command unknown here.
+    Such an item is legal on the vehicle (`check_mission_items` lets it pass, a repair keeps it), so this is
+    no bad data (exit 9): the file is just not written."""
+    for item in items:
+        if item.command not in MISSION_COMMANDS:
+            name = "DO_JUMP" if item.command == DO_JUMP else "a command the mission files do not carry"
+            raise InputError(
+                path,
+                f"not written: the vehicle's mission item {item.seq} is command {item.command} ({name}); "
+                "its mission stays as it is on the vehicle",
+            )
 
 
 def vehicle_mission(items: Sequence[MissionItemRecord], *, autopilot: str) -> missions.Mission:

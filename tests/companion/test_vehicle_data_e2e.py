@@ -9,13 +9,15 @@ import asyncio
 import math
 import threading
 import time
+from dataclasses import replace
 
 import pytest
 from pymavlink import mavutil
 
 import missions
 from companion.cli import main
-from companion.errors import EXIT_VEHICLE_DATA
+from companion.errors import EXIT_INPUT, EXIT_VEHICLE_DATA
+from missions.commands import DO_JUMP
 from tests.companion.bad_data import BAD_FENCES, GOOD_FENCE, edit
 from tests.companion.scenes import CONCAVE, FRAME, GOAL_M, HOME, clean_mission, flown_points, to_global
 from tests.companion.test_run_e2e import CHANGED, _serve, _until
@@ -276,3 +278,37 @@ def test_run_logs_a_count_of_65535_and_keeps_serving():
     assert len([line for line in log if "announced 65,535" in line]) == 1, log
     assert log[-1] == "stopped"
 
+
+def _with_jump(items: list) -> list:
+    """The mission with a DO_JUMP (back to its first waypoint, twice) inserted before the last item."""
+    first = next(i for i in items if i.command == missions.Command.NAV_WAYPOINT)
+    jump = replace(
+        items[-1], command=DO_JUMP, frame=missions.Frame.MISSION, param1=float(first.seq), param2=2.0,
+        param3=0.0, param4=0.0, x=0, y=0, z=0.0, current=0,
+    )  # fmt: skip
+    out = [*items[:-1], jump, items[-1]]
+    return [replace(item, seq=seq) for seq, item in enumerate(out)]
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_a_mission_with_a_do_jump_is_legal_vehicle_data(start_vehicle, capsys, tmp_path, autopilot):
+    """DO_JUMP carries no position and a seq in param1: `repair` checks the mission and keeps it (exit 0,
+    not 9); the mission files cannot carry it, so `mission download` and `repair -o` write nothing and
+    say so with exit 7 (input/output), before anything is uploaded, never as bad vehicle data."""
+    items = _with_jump(clean_mission(autopilot))
+    vehicle = start_vehicle(autopilot)
+    vehicle.call(vehicle.vehicle.set_mission, items)
+    link = _link(vehicle.address[1])
+    code = main(["repair", *link])
+    err = capsys.readouterr().err
+    assert code == 0 and "bad data" not in err, err
+    out = tmp_path / "mission.plan"
+    for argv in (["mission", "download", str(out)], ["repair", "-o", str(out)]):
+        code = main([*argv, *link])
+        err = capsys.readouterr().err
+        assert code == EXIT_INPUT, err
+        line = err.strip().splitlines()[-1]
+        assert line.startswith(f"companion: error: {out}: not written: "), line
+        assert f"mission item {len(items) - 2} is command {DO_JUMP} (DO_JUMP)" in line, line
+        assert not out.exists()
+    assert list(vehicle.vehicle.mission) == items
