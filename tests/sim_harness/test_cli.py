@@ -11,7 +11,10 @@ from contextlib import contextmanager
 import pytest
 from pymavlink import mavutil
 
-from sim_harness.cli import EXIT_TRACK, check_track_path, main
+from missions.records import MissionResult, MissionType
+from sim_harness.cli import EXIT_TRACK, check_track_path, config_from_argv, main
+from sim_harness.core import VehicleCore
+from sim_harness.transfer import MissionAck, MissionCount
 from tests.conftest import free_udp_port
 
 pytestmark = pytest.mark.e2e
@@ -80,6 +83,7 @@ def test_signal_stops_cleanly(tmp_path, signum):
         (["--autopilot", "betaflight"], 2, "invalid choice"),
         (["--reject-uploads", "nope"], 2, "unknown MISSION_ACK result"),
         (["--max-items", "0"], 2, "max_items must be >= 1"),
+        (["--sd-fence-kb", "65"], 2, "0..64"),
         (["--plan", "no/such/file.plan"], 7, "no/such/file.plan"),
         (["--out", "no-such-host.invalid:14550", "--duration", "1"], 2, "cannot resolve out address"),
     ],
@@ -148,3 +152,18 @@ def test_link_fault_flags_reach_the_process_and_its_fault_log(tmp_path):
     assert records and {r["fate"] for r in records} == {"lost"}
     assert {r["direction"] for r in records} == {"from_vehicle"}
     assert mavutil.mavlink.MAVLINK_MSG_ID_HEARTBEAT in {r["msgid"] for r in records}
+
+
+def test_an_ardupilot_fence_on_microsd_is_sized_by_the_file_and_served_as_brd_sd_fence():
+    """BRD_SD_FENCE 4 kB: 4096 / 8 = 512 items, at most 255 (AC_PolyFence_loader); PX4 has no such setting."""
+    config = config_from_argv(["--autopilot", "ardupilot", "--sd-fence-kb", "4", "--max-items", "100"])
+    assert config.capacity(MissionType.FENCE) == 255
+    assert config.capacity(MissionType.MISSION) == 100
+    core = VehicleCore(config, clock=lambda: 0.0)
+    assert core.params.values["BRD_SD_FENCE"] == 4
+    for count, result in ((255, None), (256, MissionResult.NO_SPACE)):
+        out = core.transfer.receive(MissionCount(count, MissionType.FENCE), 0.0, peer=(255, 190))
+        acks = [s.message for s in out.sends if isinstance(s.message, MissionAck)]
+        assert [a.result for a in acks] == ([] if result is None else [result])
+    px4 = config_from_argv(["--autopilot", "px4", "--sd-fence-kb", "4", "--max-items", "100"])
+    assert px4.capacity(MissionType.FENCE) == 100
