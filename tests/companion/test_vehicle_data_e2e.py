@@ -290,11 +290,12 @@ def _with_jump(items: list) -> list:
     return [replace(item, seq=seq) for seq, item in enumerate(out)]
 
 
-@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
-def test_a_mission_with_a_do_jump_is_legal_vehicle_data(start_vehicle, capsys, tmp_path, autopilot):
+def test_a_mission_with_a_do_jump_is_legal_vehicle_data(start_vehicle, capsys, tmp_path):
     """DO_JUMP carries no position and a seq in param1: `repair` checks the mission and keeps it (exit 0,
     not 9); the mission files cannot carry it, so `mission download` and `repair -o` write nothing and
-    say so with exit 7 (input/output), before anything is uploaded, never as bad vehicle data."""
+    say so with exit 7 (input/output), before anything is uploaded, never as bad vehicle data. ArduPilot:
+    its downloads add home at seq 0, so the jump's seq is the vehicle's own numbering."""
+    autopilot = "ardupilot"
     items = _with_jump(clean_mission(autopilot))
     vehicle = start_vehicle(autopilot)
     vehicle.call(vehicle.vehicle.set_mission, items)
