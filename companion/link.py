@@ -34,7 +34,7 @@ from pymavlink import mavutil
 from companion.errors import ConnectionTimeout
 from companion.link_requests import LinkRequests
 from companion.link_signing import LinkSigning, frames
-from companion.udp_peers import Address, ListeningPeers
+from companion.udp_peers import Address, ListeningPeers, VehicleSource
 from companion.vehicle_state import Position, VehicleState, apply_message
 from missions.signing import Verdict
 
@@ -99,6 +99,7 @@ class MavlinkLink(LinkRequests):
         self.rejected = 0
         """Frames refused for their signature (see `signing.counts` for why); counted by the reader."""
         self._peers: ListeningPeers | None = None
+        self._source: VehicleSource | None = None
         self._state = VehicleState()
         self._conn: Any = None
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -133,6 +134,7 @@ class MavlinkLink(LinkRequests):
             _bind_udpout(self._conn)
             if isinstance(self._conn, mavutil.mavudp) and self._conn.udp_server:
                 self._peers = ListeningPeers(self._conn)
+                self._source = VehicleSource()
         except (OSError, ValueError) as exc:
             self._close_connection()
             raise ConnectionTimeout(self.url, f"cannot open the MAVLink link: {exc}") from exc
@@ -159,6 +161,11 @@ class MavlinkLink(LinkRequests):
     def peers(self) -> tuple[Address, ...]:
         """Whom a listening UDP link sends to (empty for other links, which have one destination)."""
         return self._peers.peers if self._peers is not None else ()
+
+    @property
+    def foreign(self) -> int:
+        """Frames dropped for carrying the vehicle's system id from another address (`VehicleSource`)."""
+        return self._source.refused if self._source is not None else 0
 
     @property
     def local_port(self) -> int:
@@ -194,6 +201,8 @@ class MavlinkLink(LinkRequests):
         if not verdict.accepted:
             self.rejected += 1
             return False
+        if sender is not None and not self._source.admit(msg, sender, time.monotonic()):
+            return False  # the vehicle's system id from another address: a second vehicle, or an injector
         if sender is not None and verdict == Verdict.SIGNED:
             self._peers.heard(sender)
         if self._on_frame is not None:

@@ -74,6 +74,13 @@ class VehicleState:
         return not self.armed or (self.position is not None and self.position.relative_altitude_m < 1.0)
 
 
+def is_vehicle_heartbeat(msg: Any) -> bool:
+    """A HEARTBEAT from an autopilot (not a ground station, companion, gimbal, camera or ADS-B receiver)."""
+    return msg.get_type() == "HEARTBEAT" and not (
+        msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_VEHICLES
+    )
+
+
 def lat_lon_ok(lat_e7: int, lon_e7: int) -> bool:
     """A MAVLink latitude/longitude (degrees * 1e7) in range and not 0, 0 (which means "unknown")."""
     return abs(lat_e7) <= 900_000_000 and abs(lon_e7) <= 1_800_000_000 and (lat_e7, lon_e7) != (0, 0)
@@ -109,7 +116,7 @@ def apply_message(state: VehicleState, msg: Any, now_s: float) -> VehicleState |
     """
     kind = msg.get_type()
     if kind == "HEARTBEAT":
-        if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in _NOT_VEHICLES:
+        if not is_vehicle_heartbeat(msg):
             return None
         return replace(
             state,

@@ -110,3 +110,30 @@ def test_companion_started_first_waits_for_the_vehicle(start_vehicle):
     start_vehicle(outs=(("127.0.0.1", port),))
     thread.join(timeout=30)
     assert result["lat"] == pytest.approx(HOME[0], abs=1e-6)
+
+
+def test_a_second_vehicle_with_the_same_id_on_the_port_is_not_mixed_in(start_vehicle):
+    """Two simulated vehicles (both system 1) stream to one listening port: the companion keeps the one it
+    connected to for its home, position, peers and downloads, and never plans at the other's home (the
+    link-fault bench once read a stray vehicle's HOME_POSITION, 16,489 km away, as its vehicle's)."""
+    port = free_udp_port()
+    ours = start_vehicle(outs=(("127.0.0.1", port),))
+    far = (-35.363261, 149.165230, 584.0)
+
+    stray = sim_harness.VehicleConfig(home=far, outs=(("127.0.0.1", port),))
+
+    async def session():
+        options = LinkOptions(connect=parse_url(f"udpin://127.0.0.1:{port}"), timeout_s=10.0)
+        async with VehicleSession(options, log=lambda _line: None) as vehicle:
+            await vehicle.home()
+            with sim_harness.run_in_thread(stray):
+                await asyncio.sleep(1.5)  # the stray streams home and position at several Hz meanwhile
+                fence = await vehicle.download(MissionType.FENCE)
+            return vehicle.state, vehicle.link.peers, fence, vehicle.link.foreign
+
+    state, peers, fence, refused = asyncio.run(session())
+    assert state.home.latitude_deg == pytest.approx(HOME[0], abs=1e-6)
+    assert state.position.latitude_deg == pytest.approx(HOME[0], abs=1e-3)
+    assert peers == (ours.address,)
+    held = ours.call(lambda: list(ours.vehicle.fence))
+    assert held and first_difference(held, fence, autopilot="px4") is None and refused > 0

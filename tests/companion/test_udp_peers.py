@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from companion.udp_peers import MAX_PEERS, ListeningPeers
+from companion.udp_peers import MAX_PEERS, ListeningPeers, VehicleSource
 
 pytestmark = pytest.mark.e2e
 
@@ -58,3 +58,26 @@ def test_only_the_latest_peers_are_kept_and_written_to(pair):
     peers.write(b"hello")
     client.settimeout(5.0)
     assert client.recv(64) == b"hello"
+
+
+def _heartbeat_from(system: int, autopilot: int = 12, kind: int = 2):
+    message = mavlink.MAVLink_heartbeat_message(kind, autopilot, 0, 0, 4, 3)
+    message.pack(mavlink.MAVLink(None, srcSystem=system, srcComponent=1))
+    return message
+
+
+def test_the_vehicle_is_one_address_held_while_it_sends():
+    """The first autopilot heartbeat's sender is the vehicle; its system id from elsewhere is dropped while
+    the vehicle keeps sending (HOLD_S), other systems pass, and a silent vehicle's place can be taken."""
+    vehicle, stray, gcs = ("127.0.0.1", 1000), ("127.0.0.1", 2000), ("127.0.0.1", 3000)
+    onboard = _heartbeat_from(7, autopilot=mavlink.MAV_AUTOPILOT_INVALID, kind=mavlink.MAV_TYPE_GCS)
+    fresh = VehicleSource(hold_s=3.0)
+    assert fresh.admit(onboard, gcs, 0.0) and fresh.address is None  # a ground station pins nothing
+    assert fresh.admit(_heartbeat_from(1), vehicle, 0.1) and fresh.address == vehicle
+    assert not fresh.admit(_heartbeat_from(1), stray, 0.2)  # same system id, another address
+    assert fresh.admit(_heartbeat_from(2), stray, 0.3)  # another system: not the vehicle's to judge
+    assert fresh.admit(_heartbeat_from(1), vehicle, 2.0)
+    assert not fresh.admit(_heartbeat_from(1), stray, 4.9)  # held: the vehicle was heard at 2.0
+    assert fresh.admit(_heartbeat_from(1), stray, 5.1) and fresh.address == stray  # silent > 3 s
+    assert not fresh.admit(_heartbeat_from(1), vehicle, 5.2)
+    assert fresh.refused == 3
