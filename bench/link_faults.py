@@ -202,10 +202,21 @@ def _mission30(demo: missions.Scenario, frame: missions.LocalFrame) -> missions.
 # ----- one run --------------------------------------------------------------------------------------------
 
 
+QUIET_S = 0.3
+"""How long a port must stay silent before a run uses it."""
+
+
 def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+    """A loopback port nobody sends to: the ephemeral ports other programs' vehicles stream to are chosen
+    the same way, and a stray vehicle on the port (another test's, at another home) would be heard too."""
+    while True:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.bind(("127.0.0.1", 0))
+            sock.settimeout(QUIET_S)
+            try:
+                sock.recvfrom(1)
+            except TimeoutError:
+                return sock.getsockname()[1]
 
 
 def _companion_argv(command: str, files: Files, port: int, timeout_s: float, flavour: str) -> list[str]:
