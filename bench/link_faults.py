@@ -1,18 +1,20 @@
-"""`python -m bench.link_faults [--quick] [--seeds N]`: the companion's commands over a faulty link.
+"""`python -m bench.link_faults [--quick] [--seeds N] [--jobs N] [--cap S] [--case TEXT]`: the companion's
+commands over a faulty link.
 
 Reproduces issue 14's fault table through the real CLI: for every case (a set of `sim-harness` link-fault
 flags), command (`companion route`, `companion mission upload` of a 30-item mission, `companion fence
-upload` of a 227-item, 61-zone fence), flavour (PX4, ArduPilot) and seed, `companion` runs as a
-subprocess and, once it listens, a vehicle is started in this process from exactly those `sim-harness`
-flags (so its lists can be inspected). Seconds count from the vehicle's start to the command's exit. A
-run is a success only when the command exits 0 and the vehicle holds what was asked; every run also
-checks the invariants: the vehicle holds exactly the old list or exactly the new one, and no success is
-reported for a list the vehicle does not hold. The outage row's blackhole is timed from the clean row's
-upload.
+upload` of a 227-item, 61-zone fence to ArduPilot, which keeps it on microSD, and of the 64 items PX4
+stores at most to PX4), flavour (PX4, ArduPilot) and seed, `companion` runs as a subprocess and, once it
+listens, a vehicle is started in this process from exactly those `sim-harness` flags (so its lists can be
+inspected). Seconds count from the vehicle's start to the command's exit. A run is a success only when
+the command exits 0 and the vehicle holds what was asked; every run also checks the invariants: the
+vehicle holds exactly the old list or exactly the new one, and no success is reported for a list the
+vehicle does not hold. The outage row's blackhole is timed from the clean row's upload.
 
 Prints a markdown table (successes PX4 · ArduPilot out of the seeds, median seconds of the successful
-runs) and the exit codes of the failures. `--quick` runs one seed with a shorter cap per run. Not part of
-the test suite (one cell is, as a smoke test).
+runs) and the exit codes of the failures. `--quick` runs one seed with a shorter cap per run; `--jobs N`
+runs N cells at once, each in its own process and on its own port. Not part of the test suite (one cell
+is, as a smoke test).
 """
 
 from __future__ import annotations
