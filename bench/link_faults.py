@@ -1,5 +1,4 @@
-"""`python -m bench.link_faults [--quick] [--seeds N] [--jobs N] [--cap S] [--case TEXT]`: the companion's
-commands over a faulty link.
+"""`python -m bench.link_faults`: the companion's commands over a faulty link, issue 14's table.
 
 Reproduces issue 14's fault table through the real CLI: for every case (a set of `sim-harness` link-fault
 flags), command (`companion route`, `companion mission upload` of a 30-item mission, `companion fence
