@@ -130,38 +130,40 @@ def test_route_plans_from_the_real_position_despite_a_forged_one(start_vehicle, 
 
 
 async def _flooded_state(port: int, *, signing_key: bytes | None, forger_key: bytes | None):
-    """The link's state while a forger floods the companion's port: once the forged position arrived
-    (without signing), or once 100 forged frames were refused (with signing)."""
+    """The link's state while a forger floods the companion's port from its own address, once 100 forged
+    frames were dropped: for their signature (with signing), or without signing for carrying the
+    vehicle's system id from another address than the vehicle's (`VehicleSource`)."""
     options = LinkOptions(
         connect=parse_url(f"udpin://127.0.0.1:{port}"), timeout_s=8.0, signing_key=signing_key
     )
-    fake_lat = FRAME.to_global(*FAKE_M)[0]
     async with VehicleSession(options, log=lambda _line: None) as session:
         await session.position()
         with Flood(port, forger_key) as flood:
-            if signing_key is None:
-                state = await session.link.wait_until(
-                    lambda s: abs(s.position.latitude_deg - fake_lat) < 1e-6, 8.0, "the forged position"
-                )
-            else:
-                while session.link.rejected < 100:
-                    await asyncio.sleep(0.05)
-                state = await session.link.wait_alive(5.0, fresh_s=1.5)  # the real vehicle still heard
-        return state, flood.sent, session.link.rejected
+            dropped = (lambda: session.link.rejected) if signing_key is not None else (
+                lambda: session.link.foreign
+            )  # fmt: skip
+            while dropped() < 100:
+                await asyncio.sleep(0.05)
+            state = await session.link.wait_alive(5.0, fresh_s=1.5)  # the real vehicle still heard
+        return state, flood.sent, session.link.rejected, session.link.foreign
 
 
-def test_without_signing_a_forged_position_lands_in_the_state(start_vehicle):
-    """The control: the attack the signing tests below defeat does work on an unsigned link."""
+def test_without_signing_a_forger_on_another_address_is_dropped_by_the_vehicle_pin(start_vehicle):
+    """The control: unsigned, the forged frames do reach the companion (they would have set its position
+    before the vehicle was pinned to its address); only the address, not a signature, refuses them. A
+    forger that speaks before the vehicle does is still believed: only signing stops that."""
     _vehicle, port = _listening_vehicle(start_vehicle, signing_key=None)
-    state, _sent, rejected = asyncio.run(_flooded_state(port, signing_key=None, forger_key=None))
-    assert rejected == 0
-    assert state.position.latitude_deg == pytest.approx(FRAME.to_global(*FAKE_M)[0], abs=1e-6)
+    state, sent, rejected, foreign = asyncio.run(_flooded_state(port, signing_key=None, forger_key=None))
+    assert rejected == 0 and sent >= foreign >= 100
+    assert state.position.latitude_deg == pytest.approx(HOME[0], abs=1e-6)
 
 
 @pytest.mark.parametrize("forger_key", [None, WRONG_KEY], ids=["unsigned", "wrong-key"])
 def test_with_signing_forged_frames_never_reach_the_state(start_vehicle, forger_key):
     _vehicle, port = _listening_vehicle(start_vehicle, signing_key=KEY)
-    state, sent, rejected = asyncio.run(_flooded_state(port, signing_key=KEY, forger_key=forger_key))
+    state, sent, rejected, _foreign = asyncio.run(
+        _flooded_state(port, signing_key=KEY, forger_key=forger_key)
+    )
     assert rejected >= 100 and sent >= rejected
     assert state.position.latitude_deg == pytest.approx(HOME[0], abs=1e-6)
     assert state.position.longitude_deg == pytest.approx(HOME[1], abs=1e-6)
