@@ -21,7 +21,7 @@ from companion.mavsdk_client import MavsdkUploader
 from companion.raw_bridge import RawBridge
 from companion.uploader import download_retrying, upload_verified
 from companion.urls import Endpoint
-from companion.vehicle_data import download_bounded, vehicle_fence
+from companion.vehicle_data import BoundedDownloads, download_bounded, vehicle_fence
 from missions.records import MissionItemRecord, MissionType
 
 Log = Callable[[str], None]
@@ -69,6 +69,7 @@ class VehicleSession:
         self.log = log
         self.link: MavlinkLink | None = None
         self.uploader: MavsdkUploader | None = None
+        self._settings: dict[str, float | None] = {}
 
     async def __aenter__(self) -> VehicleSession:
         try:
@@ -161,6 +162,14 @@ class VehicleSession:
         )
         return state.home
 
+    async def setting(self, name: str) -> float | None:
+        """One parameter that needs a reboot to change (a storage size), read once per session; None when
+        the vehicle does not answer it within `--timeout`."""
+        if name not in self._settings:
+            values = await self.link.read_params([name], timeout_s=self.options.timeout_s)
+            self._settings[name] = values.get(name)
+        return self._settings[name]
+
     async def download(self, mission_type: MissionType) -> list[MissionItemRecord]:
         """One list from the vehicle (mission, fence or rally), no longer than an autopilot stores; lost
         downloads are retried within the deadline, and a vehicle that stops answering is
@@ -194,7 +203,7 @@ class VehicleSession:
         """Upload, read back and verify, retrying within the deadline; returns the read-back. `previous`
         (the list the vehicle held, when known) lets a failure say whether the vehicle still holds it."""
         return await upload_verified(
-            self.uploader,
+            BoundedDownloads(self.link, self.uploader),
             mission_type,
             items,
             autopilot=self.autopilot,

@@ -17,9 +17,9 @@ from collections.abc import Sequence
 from typing import Any, Protocol
 
 import missions
-from companion.errors import BadVehicleData
+from companion.errors import BadVehicleData, InputError
 from companion.vehicle_state import VehicleState, lat_lon_ok
-from missions.commands import leg_end_e7
+from missions.commands import DO_JUMP, MISSION_COMMANDS, leg_end_e7
 from missions.convert import FRAME_TO_ALTITUDE_FRAME
 from missions.records import MissionItemRecord, MissionResult, MissionType
 
@@ -87,6 +87,21 @@ def _mission_item_fault(item: MissionItemRecord, index: int) -> str | None:
     return None
 
 
+def check_writable(items: Sequence[MissionItemRecord], path: str) -> None:
+    """`InputError` (exit 7) when the mission holds a command the mission files do not carry: DO_JUMP, whose
+    target seq a conversion between the autopilots' numberings would get wrong, or a command unknown here.
+    Such an item is legal on the vehicle (`check_mission_items` lets it pass, a repair keeps it), so this is
+    no bad data (exit 9): the file is just not written."""
+    for item in items:
+        if item.command not in MISSION_COMMANDS:
+            name = "DO_JUMP" if item.command == DO_JUMP else "a command the mission files do not carry"
+            raise InputError(
+                path,
+                f"not written: the vehicle's mission item {item.seq} is command {item.command} ({name}); "
+                "its mission stays as it is on the vehicle",
+            )
+
+
 def vehicle_mission(items: Sequence[MissionItemRecord], *, autopilot: str) -> missions.Mission:
     """The mission of the vehicle's MISSION items (checked as `check_mission_items`), for a file."""
     check_mission_items(items)
@@ -142,13 +157,36 @@ async def announced_count(
 
 
 async def download_bounded(
-    reader: Reader, uploader: Downloader, mission_type: MissionType
+    reader: Reader, uploader: Downloader, mission_type: MissionType, **options: Any
 ) -> list[MissionItemRecord]:
-    """`uploader.download`, refused with `BadVehicleData` before any item is fetched when the vehicle
-    announces more items than `MAX_ITEMS` (`announced_count`), and checked again once the list is in."""
+    """`uploader.download(mission_type, **options)`, refused with `BadVehicleData` before any item is
+    fetched when the vehicle announces more items than `MAX_ITEMS` (`announced_count`), and checked again
+    once the list is in."""
     count = await announced_count(reader, mission_type)
     if count is not None:
         check_count(mission_type, count)
-    items = await uploader.download(mission_type)
+    items = await uploader.download(mission_type, **options)
     check_count(mission_type, len(items))
     return items
+
+
+class BoundedDownloads:
+    """The mission-protocol side (`MavsdkUploader`) with every download bounded as `download_bounded`,
+    the read-backs of an upload's verification included: a vehicle that answers an upload and then
+    announces 65,535 items is refused (exit 9) before its first item, not downloaded for minutes."""
+
+    def __init__(self, reader: Reader, uploader: Any) -> None:
+        self._reader = reader
+        self._uploader = uploader
+        self.url = getattr(uploader, "url", "vehicle")
+
+    async def upload(
+        self, mission_type: MissionType, items: Sequence[MissionItemRecord], **options: Any
+    ) -> None:
+        await self._uploader.upload(mission_type, items, **options)
+
+    async def download(self, mission_type: MissionType, **options: Any) -> list[MissionItemRecord]:
+        return await download_bounded(self._reader, self._uploader, mission_type, **options)
+
+    async def wait_connected(self, timeout_s: float) -> None:
+        await self._uploader.wait_connected(timeout_s)
