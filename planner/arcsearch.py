@@ -220,14 +220,13 @@ def shortest_arc_path(
         """The free part (lo, hi) of the arc, in the state's own progress, holding progress a."""
         if node >= n:
             return 0.0, np.inf
-        parts = intervals(int(nodes[node]))
         f = float(phi[node])
-        own = parts if s > 0 else (f - parts[:, ::-1])
-        inside = np.flatnonzero((own[:, 0] <= a + ANGLE_TOL) & (own[:, 1] >= a - ANGLE_TOL))
-        if not len(inside):
-            return a, a
-        lo, hi = own[inside[0]]
-        return float(lo), float(hi)
+        for lo, hi in intervals(int(nodes[node])).tolist():  # a few parts: plain floats are quicker
+            if s < 0:
+                lo, hi = f - hi, f - lo
+            if lo <= a + ANGLE_TOL and hi >= a - ANGLE_TOL:
+                return lo, hi
+        return a, a
 
     def dominated(node: int, s: int, a: float, g: float) -> bool:
         for a1, g1, hi1 in arrivals.get((node, s), ()):
@@ -316,23 +315,26 @@ def shortest_arc_path(
                 pu = np.arctan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
             ok &= (pu >= a - ANGLE_TOL) & (pu <= hi + ANGLE_TOL)
             leave_at = np.clip(pu, a, max(hi, a))
-        # arrive within the target's arc
+        # arrive within the target's arc (measured for the tangents that leave in time only)
+        j = np.flatnonzero(ok)  # local to sel
+        sj, tgt, sv = sel[j], tgt[j], sv[j]
         at = tgt < n
-        nv = sv[:, None] * np.column_stack([-d[:, 1], d[:, 0]])
-        pv = progress(nv, tin[sel], tout[sel], sv)
-        lim = tphi[sel]
-        ok &= ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
+        nv = sv[:, None] * np.column_stack([-d[j, 1], d[j, 0]])
+        pv = progress(nv, tin[sj], tout[sj], sv)
+        lim = tphi[sj]
+        ok = ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
         arrive = np.where(at, np.clip(pv, 0.0, lim), 0.0)
-        cost = g + radius * (leave_at - a) + length
+        cost = g + radius * (leave_at[j] - a) + length[j]
         # dominated by the first arrival on the same free part of the target's arc
         slot = np.where(at, np.where(sv > 0, tgt, tgt + n), 2 * n)
         fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
         beaten = (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
         beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
-        k = np.flatnonzero(ok & ~(beaten & at))  # local to sel
-        if not len(k):
+        keep = np.flatnonzero(ok & ~(beaten & at))
+        if not len(keep):
             return
-        ids, arrive, cost = sel[k], arrive[k], cost[k]
+        k = j[keep]  # local to sel
+        ids, arrive, cost = sel[k], arrive[keep], cost[keep]
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(cu)
         chunk_order, chunk_dist = chunks[node]

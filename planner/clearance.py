@@ -54,7 +54,11 @@ class ArcMap:
 
         def free(vertex: int) -> np.ndarray:
             if vertex not in seen:
-                seen[vertex] = self.parts(vertex).free(entity_mask)
+                # a corner nothing else comes near is free whole, whatever the search keeps
+                alone = self._alone[vertex]
+                seen[vertex] = (
+                    np.array([[0.0, self._phi[vertex]]]) if alone else self.parts(vertex).free(entity_mask)
+                )
             return seen[vertex]
 
         return free

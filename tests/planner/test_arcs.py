@@ -16,6 +16,8 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
 import planner
+from planner.arcs import corner_frame
+from planner.clearance import ArcMap
 from tests.planner.checks import _polygon
 from tests.planner.oracle import naive_length
 from tests.planner.scenes import random_field, square, star
@@ -245,3 +247,27 @@ def test_no_obstacles_is_the_straight_line():
     assert result.waypoints == ((0.0, 0.0), (30.0, 40.0)) and result.length == 50.0 and result.optimal
     fenced = planner.plan((5, 5), (25, 35), [], fence=box(0, 0, 30, 40), margin=2.0, corner_error=ERROR)
     assert fenced.length == pytest.approx(math.hypot(20, 30), rel=REL)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_free_parts_of_every_arc_keep_the_margin(seed):
+    """Every point of a corner's free arc parts (whole arcs of lone corners, cut arcs of crowded
+    ones) lies at least the margin from every obstacle, measured by shapely."""
+    rng = np.random.default_rng(seed)
+    polys = list(random_field(rng, 40, size=200.0))
+    margin = 4.0
+    arcs = ArcMap(np.asarray(polys, dtype=object), None, margin, 1e-9)
+    scene = arcs.scene
+    free = arcs.intervals(np.ones(len(scene.entities) + 1, dtype=bool))
+    n_in, _, phi = corner_frame(scene.vertex, scene.prev, scene.next)
+    union = shapely.union_all([_polygon(p) for p in polys])
+    whole = 0
+    for v in scene.nodes:
+        parts = free(int(v))
+        whole += parts.shape == (1, 2) and parts[0, 0] == 0.0 and parts[0, 1] == phi[v]
+        theta_in = math.atan2(n_in[v, 1], n_in[v, 0])
+        for lo, hi in parts:
+            theta = theta_in - np.linspace(lo, hi, 9)
+            pts = scene.vertex[v] + margin * np.column_stack([np.cos(theta), np.sin(theta)])
+            assert np.all(shapely.distance(shapely.points(pts), union) >= margin * (1 - 1e-9) - 1e-9)
+    assert 0 < whole < len(scene.nodes)
