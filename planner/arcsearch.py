@@ -128,6 +128,12 @@ def clear(
     return status
 
 
+def _next_open(status: np.ndarray, k: int) -> int:
+    """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
+    rest = np.flatnonzero(status[k:] != BLOCKED)
+    return k + int(rest[0]) if len(rest) else len(status)
+
+
 def _crosses(a, b, p, q, tol: float) -> np.ndarray:
     """True where segment a-b meets segment p-q (touching included, within ``tol``)."""
     o1 = (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0])
@@ -431,6 +437,15 @@ def shortest_arc_path(
         k = k if walk else -1 - k
         found = -1
         while True:
+            if queue.status[k] == BLOCKED:  # tested already with an earlier batch: never taken
+                if not walk:
+                    break
+                k = _next_open(queue.status, k)
+                if k == size:
+                    break
+                if heap and queue.keys[k] > heap[0][0]:
+                    heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
+                    break
             x, sx = int(queue.target[k]), int(queue.sense[k])
             fresh = x == g_id or not dominated(x, sx, float(queue.arrive[k]), float(queue.cost[k]))
             if fresh and walk:
