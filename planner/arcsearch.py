@@ -34,6 +34,7 @@ from planner.visibility import RING_GROWTH, Active
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
 BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
@@ -128,6 +129,34 @@ def clear(
     return status
 
 
+def arriving(
+    centre: np.ndarray,
+    corners: np.ndarray,
+    theta_in: np.ndarray,
+    theta_out: np.ndarray,
+    phi: np.ndarray,
+    radius: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the ``corners`` whose arc (radius ``radius``, normals from theta_in clockwise over phi to
+    theta_out) a common tangent from a circle of radius at most ``radius`` round ``centre`` can meet,
+    travelling with the ring (sense +1) and against it (sense -1).
+
+    The tangent's direction is within asin(2r / distance) of the centre-to-centre direction, so its
+    normal at the target (left of it with the ring, right against) is within as much of the normal
+    that direction gives; that normal must lie on the target's arc.
+    """
+    dx, dy = corners[:, 0] - centre[0], corners[:, 1] - centre[1]
+    left = np.arctan2(dx, -dy)  # the direction of left(centre to corner)
+    slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(np.hypot(dx, dy), 1e-300))) + 1e-6
+    top = phi + slack
+    wide = top >= np.pi
+    with_ring = (theta_in - left + np.pi) % (2.0 * np.pi) - np.pi
+    against = (left - theta_out) % (2.0 * np.pi) - np.pi  # the normal is right(d), at left + pi
+    plus = ((with_ring >= -slack) & (with_ring <= top)) | wide
+    minus = ((against >= -slack) & (against <= top)) | wide
+    return plus, minus
+
+
 def _next_open(status: np.ndarray, k: int) -> int:
     """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
     rest = np.flatnonzero(status[k:] != BLOCKED)
@@ -201,7 +230,7 @@ def shortest_arc_path(
     tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
     tphi = np.concatenate([phi, phi, [0.0]])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
-    all_targets = np.arange(len(target))
+    every = np.arange(n)
     barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
@@ -274,12 +303,14 @@ def shortest_arc_path(
         return np.flatnonzero(keep)
 
     def candidates(state: int) -> np.ndarray:
-        """The targets of a state: every corner in both senses (those its arc faces) and the goal."""
+        """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
+        meet, and the goal."""
         node = st_node[state]
-        if node >= n:
-            return all_targets
-        near = _facing(node, st_sense[state], st_arrive[state], st_until[state])
-        return np.concatenate([near, near + n, [2 * n]])
+        near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
+        if len(near) <= ARRIVING_AFTER:
+            return np.concatenate([near, near + n, [2 * n]])
+        plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
+        return np.concatenate([near[plus], near[minus] + n, [2 * n]])
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)

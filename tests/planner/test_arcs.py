@@ -16,7 +16,8 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon, box
 
 import planner
-from planner.arcs import corner_frame
+import planner.arcsearch
+from planner.arcs import corner_frame, progress, tangents
 from planner.clearance import ArcMap
 from tests.planner.checks import _polygon
 from tests.planner.oracle import naive_length
@@ -271,3 +272,44 @@ def test_free_parts_of_every_arc_keep_the_margin(seed):
             pts = scene.vertex[v] + margin * np.column_stack([np.cos(theta), np.sin(theta)])
             assert np.all(shapely.distance(shapely.points(pts), union) >= margin * (1 - 1e-9) - 1e-9)
     assert 0 < whole < len(scene.nodes)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_sorting_targets_by_sense_before_the_tangents_changes_no_plan(seed, monkeypatch):
+    """The corners a tangent cannot meet in a sense are dropped before any tangent is computed (for
+    states facing more than ARRIVING_AFTER corners); doing so for every state or for none gives the
+    same plan."""
+    rng = np.random.default_rng(40 + seed)
+    polys = list(random_field(rng, 24, size=150.0))
+    start, goal, margin = (-10.0, -10.0), (160.0, 160.0), float(rng.uniform(1.0, 6.0))
+    plans = []
+    for after in (0, 10**9):
+        monkeypatch.setattr(planner.arcsearch, "ARRIVING_AFTER", after)
+        plans.append(planner.plan(start, goal, polys, margin=margin, corner_error=ERROR, method="vg"))
+    assert plans[0] == plans[1]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_arriving_keeps_every_corner_a_tangent_meets_on_its_arc(seed):
+    """``arriving`` only drops (corner, sense) pairs whose every common tangent from the source misses
+    the corner's arc: checked against the tangents themselves, from a point and from arcs either way."""
+    rng = np.random.default_rng(seed)
+    polys = list(random_field(rng, 30, size=100.0))
+    ring = np.concatenate([np.asarray(p.exterior.coords)[:-1] for p in polys])
+    prev = np.concatenate([np.roll(np.asarray(p.exterior.coords)[:-1], 1, axis=0) for p in polys])
+    nxt = np.concatenate([np.roll(np.asarray(p.exterior.coords)[:-1], -1, axis=0) for p in polys])
+    n_in, n_out, phi = corner_frame(ring, prev, nxt)
+    theta_in, theta_out = np.arctan2(n_in[:, 1], n_in[:, 0]), np.arctan2(n_out[:, 1], n_out[:, 0])
+    r = float(rng.uniform(0.5, 6.0))
+    dropped = 0
+    for centre in rng.uniform(-10.0, 110.0, (6, 2)):
+        masks = planner.arcsearch.arriving(centre, ring, theta_in, theta_out, phi, r)
+        for source in (0.0, r, -r):
+            for sv, mask in zip((1.0, -1.0), masks, strict=True):
+                ok, d, _, _, _ = tangents(centre, source, ring, np.full(len(ring), sv * r))
+                nv = sv * np.column_stack([-d[:, 1], d[:, 0]])
+                pv = progress(nv, n_in, n_out, np.full(len(ring), sv))
+                meets = ok & (pv >= -1e-9) & (pv <= phi + 1e-9)
+                assert not np.any(meets & ~mask)
+                dropped += int(np.sum(~mask))
+    assert dropped > 0
