@@ -34,6 +34,7 @@ from planner.visibility import RING_GROWTH, Active
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
+ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
 BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
@@ -128,6 +129,40 @@ def clear(
     return status
 
 
+def arriving(
+    centre: np.ndarray,
+    corners: np.ndarray,
+    theta_in: np.ndarray,
+    theta_out: np.ndarray,
+    phi: np.ndarray,
+    radius: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the ``corners`` whose arc (radius ``radius``, normals from theta_in clockwise over phi to
+    theta_out) a common tangent from a circle of radius at most ``radius`` round ``centre`` can meet,
+    travelling with the ring (sense +1) and against it (sense -1).
+
+    The tangent's direction is within asin(2r / distance) of the centre-to-centre direction, so its
+    normal at the target (left of it with the ring, right against) is within as much of the normal
+    that direction gives; that normal must lie on the target's arc.
+    """
+    dx, dy = corners[:, 0] - centre[0], corners[:, 1] - centre[1]
+    left = np.arctan2(dx, -dy)  # the direction of left(centre to corner)
+    slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(np.hypot(dx, dy), 1e-300))) + 1e-6
+    top = phi + slack
+    wide = top >= np.pi
+    with_ring = (theta_in - left + np.pi) % (2.0 * np.pi) - np.pi
+    against = (left - theta_out) % (2.0 * np.pi) - np.pi  # the normal is right(d), at left + pi
+    plus = ((with_ring >= -slack) & (with_ring <= top)) | wide
+    minus = ((against >= -slack) & (against <= top)) | wide
+    return plus, minus
+
+
+def _next_open(status: np.ndarray, k: int) -> int:
+    """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
+    rest = np.flatnonzero(status[k:] != BLOCKED)
+    return k + int(rest[0]) if len(rest) else len(status)
+
+
 def _crosses(a, b, p, q, tol: float) -> np.ndarray:
     """True where segment a-b meets segment p-q (touching included, within ``tol``)."""
     o1 = (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0])
@@ -195,7 +230,7 @@ def shortest_arc_path(
     tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
     tphi = np.concatenate([phi, phi, [0.0]])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
-    all_targets = np.arange(len(target))
+    every = np.arange(n)
     barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
@@ -220,14 +255,13 @@ def shortest_arc_path(
         """The free part (lo, hi) of the arc, in the state's own progress, holding progress a."""
         if node >= n:
             return 0.0, np.inf
-        parts = intervals(int(nodes[node]))
         f = float(phi[node])
-        own = parts if s > 0 else (f - parts[:, ::-1])
-        inside = np.flatnonzero((own[:, 0] <= a + ANGLE_TOL) & (own[:, 1] >= a - ANGLE_TOL))
-        if not len(inside):
-            return a, a
-        lo, hi = own[inside[0]]
-        return float(lo), float(hi)
+        for lo, hi in intervals(int(nodes[node])).tolist():  # a few parts: plain floats are quicker
+            if s < 0:
+                lo, hi = f - hi, f - lo
+            if lo <= a + ANGLE_TOL and hi >= a - ANGLE_TOL:
+                return lo, hi
+        return a, a
 
     def dominated(node: int, s: int, a: float, g: float) -> bool:
         for a1, g1, hi1 in arrivals.get((node, s), ()):
@@ -269,12 +303,14 @@ def shortest_arc_path(
         return np.flatnonzero(keep)
 
     def candidates(state: int) -> np.ndarray:
-        """The targets of a state: every corner in both senses (those its arc faces) and the goal."""
+        """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
+        meet, and the goal."""
         node = st_node[state]
-        if node >= n:
-            return all_targets
-        near = _facing(node, st_sense[state], st_arrive[state], st_until[state])
-        return np.concatenate([near, near + n, [2 * n]])
+        near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
+        if len(near) <= ARRIVING_AFTER:
+            return np.concatenate([near, near + n, [2 * n]])
+        plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
+        return np.concatenate([near[plus], near[minus] + n, [2 * n]])
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
@@ -316,23 +352,26 @@ def shortest_arc_path(
                 pu = np.arctan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
             ok &= (pu >= a - ANGLE_TOL) & (pu <= hi + ANGLE_TOL)
             leave_at = np.clip(pu, a, max(hi, a))
-        # arrive within the target's arc
+        # arrive within the target's arc (measured for the tangents that leave in time only)
+        j = np.flatnonzero(ok)  # local to sel
+        sj, tgt, sv = sel[j], tgt[j], sv[j]
         at = tgt < n
-        nv = sv[:, None] * np.column_stack([-d[:, 1], d[:, 0]])
-        pv = progress(nv, tin[sel], tout[sel], sv)
-        lim = tphi[sel]
-        ok &= ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
+        nv = sv[:, None] * np.column_stack([-d[j, 1], d[j, 0]])
+        pv = progress(nv, tin[sj], tout[sj], sv)
+        lim = tphi[sj]
+        ok = ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
         arrive = np.where(at, np.clip(pv, 0.0, lim), 0.0)
-        cost = g + radius * (leave_at - a) + length
+        cost = g + radius * (leave_at[j] - a) + length[j]
         # dominated by the first arrival on the same free part of the target's arc
         slot = np.where(at, np.where(sv > 0, tgt, tgt + n), 2 * n)
         fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
         beaten = (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
         beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
-        k = np.flatnonzero(ok & ~(beaten & at))  # local to sel
-        if not len(k):
+        keep = np.flatnonzero(ok & ~(beaten & at))
+        if not len(keep):
             return
-        ids, arrive, cost = sel[k], arrive[k], cost[k]
+        k = j[keep]  # local to sel
+        ids, arrive, cost = sel[k], arrive[keep], cost[keep]
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(cu)
         chunk_order, chunk_dist = chunks[node]
@@ -429,6 +468,15 @@ def shortest_arc_path(
         k = k if walk else -1 - k
         found = -1
         while True:
+            if queue.status[k] == BLOCKED:  # tested already with an earlier batch: never taken
+                if not walk:
+                    break
+                k = _next_open(queue.status, k)
+                if k == size:
+                    break
+                if heap and queue.keys[k] > heap[0][0]:
+                    heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
+                    break
             x, sx = int(queue.target[k]), int(queue.sense[k])
             fresh = x == g_id or not dominated(x, sx, float(queue.arrive[k]), float(queue.cost[k]))
             if fresh and walk:
