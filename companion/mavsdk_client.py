@@ -45,6 +45,8 @@ from companion.mavsdk_watch import Heard, MissionWatch
 from companion.raw_bridge import RAW_URL, RawBridge
 from companion.transfer import (
     DOWNLOAD_ITEMS,
+    MAVSDK_ASSISTED_RETRY_S,
+    MAVSDK_DOWNLOAD_RETRY_MAX_S,
     MAVSDK_DOWNLOAD_RETRY_S,
     MAVSDK_RETRY_S,
     NAMES,
@@ -102,6 +104,7 @@ class MavsdkUploader:
         self._watch: MissionWatch | None = None
         self.timeout_s = timeout_s
         self._bridge = bridge
+        self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
         self._progress = progress
         self._mavsdk: Mavsdk | None = None
         self._system: System | None = None
@@ -241,7 +244,7 @@ class MavsdkUploader:
         converted = [to_mavsdk(item) for item in items]
         call = "upload_mission" if mission_type == MissionType.MISSION else _call_name("upload", mission_type)
         bound_s = wait_bound_s(self.timeout_s, len(converted)) if bound_s is None else bound_s
-        self._retry_every(MAVSDK_RETRY_S)
+        self._retry_every(MAVSDK_RETRY_S if self._bridge is None else MAVSDK_ASSISTED_RETRY_S)
         since = time.monotonic()
         if self._watch is not None:
             self._watch.uploading(mission_type, ardupilot=self.ardupilot)
@@ -359,13 +362,24 @@ class MavsdkUploader:
         }[mission_type]
         call = _call_name("download", mission_type)
         bound_s = wait_bound_s(self.timeout_s, DOWNLOAD_ITEMS) if bound_s is None else bound_s
-        self._retry_every(MAVSDK_DOWNLOAD_RETRY_S)
+        self._retry_every(self._download_retry_s)
         try:
-            return [from_mavsdk(item) for item in await self._bounded(bound_s, fetch())]
+            items = [from_mavsdk(item) for item in await self._bounded(bound_s, fetch())]
         except MissionRawError as exc:
             if exc.result == MissionRawResult.NO_MISSION_AVAILABLE:
+                self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
                 return []
-            raise classify(call, exc) from exc
+            error = classify(call, exc)
+            self._slower_downloads(error)
+            raise error from exc
         except TimeoutError as exc:
             await self._cancel(self.mission_raw.cancel_mission_download)
+            self._slower_downloads(None)
             raise TransferLost(call, f"no answer within {bound_s:g} s") from exc
+        self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
+        return items
+
+    def _slower_downloads(self, error: Exception | None) -> None:
+        """After a download lost (not refused), the next one re-requests items less eagerly."""
+        if error is None or isinstance(error, TransferLost):
+            self._download_retry_s = min(MAVSDK_DOWNLOAD_RETRY_MAX_S, 2.0 * self._download_retry_s)

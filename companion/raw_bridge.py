@@ -7,6 +7,8 @@ with signing on, mavsdk never sees a frame without a valid signature and nothing
 
 mavsdk 4.1's asyncio wrapper does not expose the raw-bytes calls; they are methods of the wrapped
 `mavsdk.mavsdk.Mavsdk` (`pass_received_raw_bytes`, `subscribe_raw_bytes_to_be_sent`), reached here.
+Between the two sides sits `companion.transfer_assist`: during an upload it answers the vehicle's repeated
+item requests itself, which mavsdk would count against the transfer.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from typing import Any
+
+from companion.transfer_assist import UploadAssist
 
 RAW_URL = "raw://"
 
@@ -25,6 +29,7 @@ class RawBridge:
         self._lock = threading.Lock()
         self._mavsdk: Any = None
         self._write: Callable[[bytes], None] | None = None
+        self.assist = UploadAssist(self._send)
 
     def attach_link(self, write: Callable[[bytes], None]) -> None:
         """Where mavsdk's outgoing frames go (`MavlinkLink.write_frames`)."""
@@ -46,12 +51,20 @@ class RawBridge:
             self._mavsdk = None
 
     def to_mavsdk(self, frame: bytes) -> None:
-        """Reader thread: one accepted frame for mavsdk."""
+        """Reader thread: one accepted frame for mavsdk (unless the assist answered it)."""
+        self.assist.tick()
+        if not self.assist.incoming(frame):
+            return
         with self._lock:
             if self._mavsdk is not None:
                 self._mavsdk.pass_received_raw_bytes(frame)
 
     def _from_mavsdk(self, data: bytes) -> None:
+        self.assist.outgoing(data)
+        self._send(data)
+        self.assist.tick()
+
+    def _send(self, data: bytes) -> None:
         write = self._write
         if write is not None:
             write(data)

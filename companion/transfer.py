@@ -26,6 +26,8 @@ from companion.errors import (
 )
 from companion.transfer_types import (  # noqa: F401 (the vocabulary, imported from here too)
     DOWNLOAD_ITEMS,
+    MAVSDK_ASSISTED_RETRY_S,
+    MAVSDK_DOWNLOAD_RETRY_MAX_S,
     MAVSDK_DOWNLOAD_RETRY_S,
     MAVSDK_RETRIES,
     MAVSDK_RETRY_S,

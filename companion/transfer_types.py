@@ -28,10 +28,19 @@ MAVSDK_RETRY_S = 1.2
 ArduPilot, which re-requests a lost item only every ~1 s, after two losses in a row): above ArduPilot's
 re-request period, so that while the vehicle keeps re-requesting, only its re-requests count against
 mavsdk's retries."""
+MAVSDK_ASSISTED_RETRY_S = 2.0
+"""mavsdk's per-step timeout for uploads behind `raw://`, where `companion.transfer_assist` answers the
+vehicle's repeated requests: mavsdk's 5 retries are then spent only on steps without any new request, so
+they may be longer (10 s of silence ends the attempt: at 20 % loss each way and ArduPilot's 1 s re-request,
+ten failed exchanges in a row for one item, about 4e-5)."""
 MAVSDK_DOWNLOAD_RETRY_S = 0.5
-"""mavsdk's default, kept for downloads: there mavsdk itself re-requests a lost item after this long."""
+"""mavsdk's default, kept for a first download: there mavsdk itself re-requests a lost item after this
+long. Each download that ends lost doubles it for the next (up to `MAVSDK_DOWNLOAD_RETRY_MAX_S`): on a link
+whose round trip is longer, mavsdk's early re-request reaches PX4 after its next request, and PX4 ends the
+download with ERROR ("Req. WP was unexpected")."""
+MAVSDK_DOWNLOAD_RETRY_MAX_S = 2.0
 MAVSDK_RETRIES = 5
-MAVSDK_STEP_S = MAVSDK_RETRY_S * MAVSDK_RETRIES
+MAVSDK_STEP_S = max(MAVSDK_RETRY_S, MAVSDK_ASSISTED_RETRY_S) * MAVSDK_RETRIES
 """How long mavsdk itself waits for one protocol step before it reports TIMEOUT."""
 DOWNLOAD_ITEMS = 255
 """The list length a download's bound allows for when the count is not known before the vehicle sends it

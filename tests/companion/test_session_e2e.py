@@ -81,7 +81,8 @@ def test_tampered_readback_names_the_item(start_vehicle):
 
 @pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
 def test_link_drop_mid_upload_recovers_without_duplicates(start_vehicle, autopilot):
-    faults = sim_harness.Faults(drop_link_after_items=2, silence_s=7.0)  # mavsdk gives up after 6 s
+    # behind raw:// mavsdk gives up after 5 silent steps of MAVSDK_ASSISTED_RETRY_S (10 s)
+    faults = sim_harness.Faults(drop_link_after_items=2, silence_s=11.0)
     vehicle = start_vehicle(autopilot, faults=faults)
     log: list[str] = []
     got = asyncio.run(_upload(vehicle.address[1], "connect", autopilot, log))

@@ -29,6 +29,7 @@ from companion.errors import (
     VehicleRejected,
 )
 from companion.session import LinkOptions, VehicleSession
+from companion.transfer_types import MAVSDK_ASSISTED_RETRY_S
 from companion.urls import parse_url
 from missions.records import MissionResult, MissionType
 from sim_harness.netem import LinkFaults, NetemConfig
@@ -185,12 +186,16 @@ def twice(relay, direction, message, data):
 
 # ----- the table ----------------------------------------------------------------------------------------
 def test_silence_after_mission_count_is_retried(tmp_path):
-    ups = [0]
+    """No request answers any COUNT for 12 s: longer than mavsdk waits behind raw:// (5 steps of
+    MAVSDK_ASSISTED_RETRY_S, while the assist repeats the COUNT every second), so attempt 1 ends and
+    attempt 2 lands once the vehicle answers."""
+    first = []
 
     def rule(relay, direction, message, data):
-        if direction == UP and message is not None and message.get_type() == "MISSION_COUNT":
-            ups[0] += 1
-        return [] if direction == DOWN and is_request(message) and ups[0] <= 5 else None
+        if direction == UP and message is not None and message.get_type() == "MISSION_COUNT" and not first:
+            first.append(time.monotonic())
+        silent = first and time.monotonic() - first[0] < 5 * MAVSDK_ASSISTED_RETRY_S + 2.0
+        return [] if direction == DOWN and is_request(message) and silent else None
 
     got = run(Case(rule=rule))
     assert got.succeeded()

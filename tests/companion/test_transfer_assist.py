@@ -1,0 +1,125 @@
+"""The upload assist on its own: frames built by pymavlink, a fake clock, what it sends and keeps back."""
+
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from companion.transfer_assist import COUNT_AGAIN_S, UploadAssist, read
+
+FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
+MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def _mav(system: int) -> mavlink2.MAVLink:
+    return mavlink2.MAVLink(None, srcSystem=system, srcComponent=1 if system == 1 else 190)
+
+
+GCS, VEHICLE = _mav(245), _mav(1)
+
+
+def count(n: int, kind: int = FENCE) -> bytes:
+    return GCS.mission_count_encode(1, 1, n, kind).pack(GCS)
+
+
+def item(seq: int, kind: int = FENCE) -> bytes:
+    return GCS.mission_item_int_encode(
+        1, 1, seq, 5, 5003, 0, 1, 4.0, 0, 0, 0, -353632610 + seq, 1491652300, 0.0, kind
+    ).pack(GCS)
+
+
+def request(seq: int, kind: int = FENCE) -> bytes:
+    return VEHICLE.mission_request_int_encode(245, 190, seq, kind).pack(VEHICLE)
+
+
+def ack(kind: int = FENCE) -> bytes:
+    return VEHICLE.mission_ack_encode(245, 190, 0, kind).pack(VEHICLE)
+
+
+def assist() -> tuple[UploadAssist, list[bytes], Clock]:
+    sent: list[bytes] = []
+    clock = Clock()
+    return UploadAssist(sent.append, clock=clock), sent, clock
+
+
+def test_frames_are_read_with_their_trimmed_zero_bytes_put_back():
+    # a mission item of type 0 (MISSION) ends in zero bytes, which MAVLink 2 trims off the wire
+    frame = item(0, MISSION)
+    assert frame[1] < 38
+    heard = read(frame)
+    assert (heard.msgid, heard.mission_type, heard.seq) == (73, MISSION, 0)
+    assert read(request(7)).seq == 7
+    assert read(count(227)).seq == 227
+    assert read(GCS.heartbeat_encode(18, 8, 0, 0, 4).pack(GCS)) is None
+    assert read(b"\xfe\x09garbage") is None
+
+
+def test_a_repeated_request_is_answered_from_the_kept_item_and_kept_from_mavsdk():
+    helper, sent, _ = assist()
+    helper.outgoing(count(3))
+    assert helper.incoming(request(0))  # the first request for each item goes to mavsdk
+    helper.outgoing(item(0))
+    assert not helper.incoming(request(0))  # the vehicle lost item 0 (or our answer to its request)
+    assert sent == [item(0)]
+    assert helper.incoming(request(1))
+    helper.outgoing(item(1))
+    assert not helper.incoming(request(1))
+    assert not helper.incoming(request(0))  # an older one again: still the kept copy
+    assert sent == [item(0), item(1), item(0)]
+    assert helper.incoming(request(5))  # a skip ahead is mavsdk's to judge
+    assert helper.answered == 3
+
+
+def test_the_vehicles_ack_ends_the_upload_and_a_new_count_starts_afresh():
+    helper, sent, _ = assist()
+    helper.outgoing(count(1))
+    helper.outgoing(item(0))
+    assert helper.incoming(ack())
+    assert helper.incoming(request(0))  # nothing is answered once the upload is over
+    helper.outgoing(count(2))
+    assert helper.incoming(request(0))
+    assert sent == []
+
+
+def test_another_list_and_downloads_pass_untouched():
+    helper, sent, _ = assist()
+    helper.outgoing(count(2, FENCE))
+    helper.outgoing(item(0, FENCE))
+    assert helper.incoming(request(0, MISSION))
+    helper.outgoing(GCS.mission_request_list_encode(1, 1, FENCE).pack(GCS))  # a download begins
+    assert helper.incoming(request(0, FENCE))
+    assert sent == []
+
+
+def test_a_count_without_any_request_is_sent_again_until_one_comes():
+    helper, sent, clock = assist()
+    helper.outgoing(count(4))
+    helper.tick()
+    assert sent == []
+    clock.now += COUNT_AGAIN_S
+    helper.tick()
+    assert sent == [count(4)]
+    clock.now += COUNT_AGAIN_S / 2
+    helper.tick()
+    assert sent == [count(4)]
+    assert helper.incoming(request(0))
+    clock.now += 10 * COUNT_AGAIN_S
+    helper.tick()
+    assert sent == [count(4)]  # the vehicle has started: a COUNT now would be one mid-upload
+
+
+def test_several_frames_in_one_buffer_and_signed_frames_are_read():
+    helper, sent, _ = assist()
+    helper.outgoing(count(2) + item(0))
+    signed = bytearray(request(0))
+    signed[2] |= 0x01  # flagged as signed: 13 signature bytes follow the checksum
+    signed += bytes(13)
+    assert not helper.incoming(bytes(signed))
+    assert sent == [item(0)]
