@@ -289,15 +289,15 @@ def test_attempts_are_paused_with_growing_backoff():
 
 
 def test_every_bound_is_cut_at_the_deadline_and_no_attempt_starts_after_it():
-    now = transfer.start(_job(deadline_s=20.0), 100.0)
-    assert now.action.bound_s == transfer.wait_bound_s(2.0, 3)
-    now = _fail_attempt(now, 115.0)
+    now = transfer.start(_job(deadline_s=40.0), 100.0)
+    assert now.action.bound_s == transfer.wait_bound_s(2.0, 3) < 40.0
+    now = _fail_attempt(now, 135.0)
     assert isinstance(now.action, transfer.Pause)
-    now = transfer.step(now.state, transfer.Paused(), 119.0)
+    now = transfer.step(now.state, transfer.Paused(), 139.0)
     assert now.action == transfer.Upload(2, 1.0)  # the 1 s left
-    now = _fail_attempt(now, 121.0)
+    now = _fail_attempt(now, 141.0)
     assert isinstance(now.action, transfer.Fail)
-    assert "gave up at the 20 s deadline; the vehicle does not hold the new mission" in str(now.action.error)
+    assert "gave up at the 40 s deadline; the vehicle does not hold the new mission" in str(now.action.error)
     assert now.action.error.exit_code == EXIT_CONNECTION
 
 
