@@ -144,8 +144,7 @@ def main_table(sizes: Sequence[int], *, runs: int, growth: Growth) -> Section:
         "Improvement = time saved against VG. Obstacles = obstacles in the final search. "
         f"{MARGIN} = IESOVG keeping a {MARGIN_M:g} m margin with exact clearance "
         f"(`corner_error={CORNER_ERROR_M:g}`), timed in the same rounds; its ratio is against IESOVG "
-        "at 0 m.\n\n"
-        + table(headers, rows)
+        "at 0 m.\n\n" + table(headers, rows)
     )
     return Section("Table 1: VG vs ESOVG (rho = 14) vs IESOVG", text, data)
 

@@ -336,8 +336,10 @@ class MissionTransfer:
         if message.mission_type not in LISTS:
             return Output(sends=[Send(peer, MissionAck(MissionResult.UNSUPPORTED, message.mission_type))])
         kind = MissionType(message.mission_type)
-        restart = self.flavour.restart_on_count and upload is not None and (
-            upload.items or upload.count != message.count
+        restart = (
+            self.flavour.restart_on_count
+            and upload is not None
+            and (upload.items or upload.count != message.count)
         )
         if upload is not None and not restart:
             # The uploader re-sent its COUNT (our request was lost, or the COUNT was duplicated).

@@ -130,4 +130,3 @@ class Relay:
         """Send one extra message now (from any thread)."""
         data = self.pack(direction, message)
         self._loop.call_soon_threadsafe(self._send_later, direction, 0.0, data)
-

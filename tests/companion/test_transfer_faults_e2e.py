@@ -55,6 +55,7 @@ def mission(autopilot: str, n: int = 6, altitude_m: float = 30.0) -> list:
 
 def big_fence(zones: int = 50) -> list:
     """An inclusion square and `zones` small exclusion squares: 4 + 4 * zones fence items."""
+
     def square(e: float, n: float, h: float) -> tuple:
         corners = ((e - h, n - h), (e + h, n - h), (e + h, n + h), (e - h, n + h))
         return tuple(FRAME.to_global(*p) for p in corners)
@@ -382,8 +383,23 @@ def test_another_ground_station_uploading_during_ours_is_denied_then_retried_nev
                     return
                 time.sleep(0.2)  # a slow radio: ours arrives while the rival's transfer runs
                 it = rival_items[msg.seq]
-                gcs.mav.mission_item_int_send(1, 1, it.seq, it.frame, it.command, it.current, it.autocontinue,
-                                              it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z, 0)
+                gcs.mav.mission_item_int_send(
+                    1,
+                    1,
+                    it.seq,
+                    it.frame,
+                    it.command,
+                    it.current,
+                    it.autocontinue,
+                    it.param1,
+                    it.param2,
+                    it.param3,
+                    it.param4,
+                    it.x,
+                    it.y,
+                    it.z,
+                    0,
+                )
         finally:
             gcs.close()
 

@@ -59,8 +59,8 @@ def test_pymavlink_lists_reads_and_sets_parameters(autopilot):
 
     run(scenario())
 
-@pytest.mark.e2e
 
+@pytest.mark.e2e
 def test_mavsdk_param_plugin_reads_and_sets():
     async def scenario():
         async with mavsdk_session() as session:
