@@ -23,9 +23,10 @@ demo: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# Everything but the tests of the real peers (those run in the bench venv: `make bench-test`).
+# Everything but the tests of the real peers (those run in the bench venv: `make bench-test`), in two
+# processes, a test file each at a time (most end-to-end tests wait on sockets, not on the CPU).
 test: lint
-	$(BIN)/python -m pytest -m "not peers"
+	$(BIN)/python -m pytest -m "not peers" -n 2 --dist loadfile
 
 # The fast part: no real sockets, no subprocesses (seconds).
 test-fast: $(STAMP)
