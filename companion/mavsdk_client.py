@@ -366,20 +366,21 @@ class MavsdkUploader:
         try:
             items = [from_mavsdk(item) for item in await self._bounded(bound_s, fetch())]
         except MissionRawError as exc:
-            if exc.result == MissionRawResult.NO_MISSION_AVAILABLE:
-                self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
-                return []
-            error = classify(call, exc)
-            self._slower_downloads(error)
-            raise error from exc
+            if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
+                error = classify(call, exc)
+                if isinstance(error, TransferLost):
+                    self._pace_downloads(lost=True)
+                raise error from exc
+            items = []
         except TimeoutError as exc:
             await self._cancel(self.mission_raw.cancel_mission_download)
-            self._slower_downloads(None)
+            self._pace_downloads(lost=True)
             raise TransferLost(call, f"no answer within {bound_s:g} s") from exc
-        self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
+        self._pace_downloads(lost=False)
         return items
 
-    def _slower_downloads(self, error: Exception | None) -> None:
-        """After a download lost (not refused), the next one re-requests items less eagerly."""
-        if error is None or isinstance(error, TransferLost):
-            self._download_retry_s = min(MAVSDK_DOWNLOAD_RETRY_MAX_S, 2.0 * self._download_retry_s)
+    def _pace_downloads(self, *, lost: bool) -> None:
+        """mavsdk's re-request interval for the next download: doubled (up to the maximum) after a lost
+        one, so that a slow round trip stops drawing stale re-requests; the default after an answered one."""
+        slower = min(MAVSDK_DOWNLOAD_RETRY_MAX_S, 2.0 * self._download_retry_s)
+        self._download_retry_s = slower if lost else MAVSDK_DOWNLOAD_RETRY_S

@@ -26,11 +26,18 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from companion.link_signing import frames
+from pymavlink.dialects.v20 import common as mavlink
 
-MAGIC_V2 = 0xFD
+from companion.link_signing import frames
+from missions.signing import MAGIC_V2
+
 HEADER_BYTES = 10
-ITEM_INT, REQUEST, REQUEST_INT, REQUEST_LIST, COUNT, ACK = 73, 40, 51, 43, 44, 47
+ITEM_INT = mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT
+REQUEST = mavlink.MAVLINK_MSG_ID_MISSION_REQUEST
+REQUEST_INT = mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT
+REQUEST_LIST = mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST
+COUNT = mavlink.MAVLINK_MSG_ID_MISSION_COUNT
+ACK = mavlink.MAVLINK_MSG_ID_MISSION_ACK
 PAYLOAD_BYTES = {ITEM_INT: 38, REQUEST: 5, REQUEST_INT: 5, REQUEST_LIST: 3, COUNT: 9, ACK: 4}
 """Full MAVLink 2 payload sizes (extensions included) of the messages read here: a sender trims trailing
 zero bytes, so each payload is padded back to this size before its fields are read."""
