@@ -10,8 +10,9 @@ of range are dropped and counted. A second thread sends our HEARTBEAT at 1 Hz as
 
 When the link owns the vehicle connection for mavsdk too (`on_frame`, `write_frames`: see
 `companion.raw_bridge`), every frame the reader accepts is also handed to mavsdk, and mavsdk's frames go
-out on this connection. With `signing` (`companion.link_signing`), frames without a valid signature are
-dropped in the reader thread before anyone (mavsdk included) sees them, and every frame sent is signed.
+out on this connection; the reader calls `on_tick` at least every `tick_s`. With `signing`
+(`companion.link_signing`), frames without a valid signature are dropped in the reader thread before
+anyone (mavsdk included) sees them, and every frame sent is signed.
 A udpout socket is bound to the interface that routes to its destination (loopback for 127.0.0.1), never
 to every interface as the OS would on its first send; a udpin socket talks only to the latest senders of
 accepted frames (`companion.udp_peers`), not to everyone who ever sent it a datagram.
@@ -90,12 +91,16 @@ class MavlinkLink(LinkRequests):
         url: str | None = None,
         signing: LinkSigning | None = None,
         on_frame: Callable[[bytes], None] | None = None,
+        on_tick: Callable[[], None] | None = None,
+        tick_s: float = 0.2,
     ) -> None:
         self.url = url or device
         self._device = device
         self._baud = baud
         self._signing = signing
         self._on_frame = on_frame
+        self._on_tick = on_tick
+        self._tick_s = tick_s
         self.rejected = 0
         """Frames refused for their signature (see `signing.counts` for why); counted by the reader."""
         self._peers: ListeningPeers | None = None
@@ -179,6 +184,8 @@ class MavlinkLink(LinkRequests):
                 for msg, sender in self._receive():
                     if self._admit(msg, sender):
                         self._loop.call_soon_threadsafe(self._accept, msg, time.monotonic())
+                if self._on_tick is not None:
+                    self._on_tick()
         except Exception as exc:  # forwarded to the awaiting task, never printed and dropped
             if not self._stop.is_set():
                 self._loop.call_soon_threadsafe(self._fail, exc)
@@ -186,8 +193,8 @@ class MavlinkLink(LinkRequests):
     def _receive(self) -> list[tuple[Any, Address | None]]:
         """The next messages, with their sender on a listening UDP link (None elsewhere)."""
         if self._peers is not None:
-            return self._peers.receive(0.2)
-        msg = self._conn.recv_match(blocking=True, timeout=0.2)
+            return self._peers.receive(self._tick_s)
+        msg = self._conn.recv_match(blocking=True, timeout=self._tick_s)
         return [] if msg is None else [(msg, None)]
 
     def _admit(self, msg: Any, sender: Address | None) -> bool:

@@ -362,7 +362,8 @@ class MavsdkUploader:
         }[mission_type]
         call = _call_name("download", mission_type)
         bound_s = wait_bound_s(self.timeout_s, DOWNLOAD_ITEMS) if bound_s is None else bound_s
-        self._retry_every(self._download_retry_s)
+        assisted = self._bridge is not None  # the download assist re-asks, paced by the round trip
+        self._retry_every(MAVSDK_ASSISTED_RETRY_S if assisted else self._download_retry_s)
         try:
             items = [from_mavsdk(item) for item in await self._bounded(bound_s, fetch())]
         except MissionRawError as exc:

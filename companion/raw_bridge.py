@@ -7,8 +7,10 @@ with signing on, mavsdk never sees a frame without a valid signature and nothing
 
 mavsdk 4.1's asyncio wrapper does not expose the raw-bytes calls; they are methods of the wrapped
 `mavsdk.mavsdk.Mavsdk` (`pass_received_raw_bytes`, `subscribe_raw_bytes_to_be_sent`), reached here.
-Between the two sides sits `companion.transfer_assist`: during an upload it answers the vehicle's repeated
-item requests itself, which mavsdk would count against the transfer.
+Between the two sides sit the transfer assists: during an upload `companion.transfer_assist` answers the
+vehicle's repeated item requests itself, which mavsdk would count against the transfer; during a download
+`companion.download_assist` asks again as soon as the measured round trip says an answer is lost. The
+link's reader calls `tick()` every `TICK_S` or so.
 """
 
 from __future__ import annotations
@@ -17,9 +19,12 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+from companion.download_assist import DownloadAssist
 from companion.transfer_assist import UploadAssist
 
 RAW_URL = "raw://"
+TICK_S = 0.05
+"""How often the link's reader lets the assists look at their clocks when nothing arrives."""
 
 
 class RawBridge:
@@ -29,7 +34,8 @@ class RawBridge:
         self._lock = threading.Lock()
         self._mavsdk: Any = None
         self._write: Callable[[bytes], None] | None = None
-        self.assist = UploadAssist(self._send)
+        self.uploads = UploadAssist(self._send)
+        self.downloads = DownloadAssist(self._send)
 
     def attach_link(self, write: Callable[[bytes], None]) -> None:
         """Where mavsdk's outgoing frames go (`MavlinkLink.write_frames`)."""
@@ -50,19 +56,23 @@ class RawBridge:
         with self._lock:
             self._mavsdk = None
 
+    def tick(self) -> None:
+        """Reader thread, every `TICK_S` or sooner: the assists' timed sends."""
+        self.uploads.tick()
+        self.downloads.tick()
+
     def to_mavsdk(self, frame: bytes) -> None:
-        """Reader thread: one accepted frame for mavsdk (unless the assist answered it)."""
-        self.assist.tick()
-        if not self.assist.incoming(frame):
+        """Reader thread: one accepted frame for mavsdk (unless an assist answered it or kept it back)."""
+        if not (self.uploads.incoming(frame) and self.downloads.incoming(frame)):
             return
         with self._lock:
             if self._mavsdk is not None:
                 self._mavsdk.pass_received_raw_bytes(frame)
 
     def _from_mavsdk(self, data: bytes) -> None:
-        self.assist.outgoing(data)
+        self.uploads.outgoing(data)
+        self.downloads.outgoing(data)
         self._send(data)
-        self.assist.tick()
 
     def _send(self, data: bytes) -> None:
         write = self._write

@@ -18,7 +18,7 @@ from companion.errors import ConnectionTimeout, UsageError
 from companion.link import MavlinkLink, Position, VehicleState, mavlink
 from companion.link_signing import LinkSigning
 from companion.mavsdk_client import MavsdkUploader
-from companion.raw_bridge import RawBridge
+from companion.raw_bridge import TICK_S, RawBridge
 from companion.uploader import download_retrying, upload_verified
 from companion.urls import Endpoint
 from companion.vehicle_data import BoundedDownloads, download_bounded, vehicle_fence
@@ -92,7 +92,7 @@ class VehicleSession:
             signing = LinkSigning(opts.signing_key) if opts.signing_key is not None else None
             self.link = MavlinkLink(
                 opts.connect.pymavlink_device, baud=opts.connect.baud or 115200, url=url,
-                signing=signing, on_frame=bridge.to_mavsdk,
+                signing=signing, on_frame=bridge.to_mavsdk, on_tick=bridge.tick, tick_s=TICK_S,
             )  # fmt: skip
             bridge.attach_link(self.link.write_frames)
             self.link.open()

@@ -29,12 +29,15 @@ ArduPilot, which re-requests a lost item only every ~1 s, after two losses in a 
 re-request period, so that while the vehicle keeps re-requesting, only its re-requests count against
 mavsdk's retries."""
 MAVSDK_ASSISTED_RETRY_S = 2.0
-"""mavsdk's per-step timeout for uploads behind `raw://`, where `companion.transfer_assist` answers the
-vehicle's repeated requests: mavsdk's 5 retries are then spent only on steps without any new request, so
+"""mavsdk's per-step timeout behind `raw://`. Uploads: `companion.transfer_assist` answers the
+vehicle's repeated requests; mavsdk's 5 retries are then spent only on steps without any new request, so
 they may be longer (10 s of silence ends the attempt: at 20 % loss each way and ArduPilot's 1 s re-request,
-ten failed exchanges in a row for one item, about 4e-5)."""
+ten failed exchanges in a row for one item, about 4e-5). Downloads: `companion.download_assist` asks
+again once the measured round trip says an answer is lost, so mavsdk's own re-requests come only from a
+vehicle silent for this long."""
 MAVSDK_DOWNLOAD_RETRY_S = 0.5
-"""mavsdk's default, kept for a first download: there mavsdk itself re-requests a lost item after this
+"""mavsdk's default, kept for a first download with `--mavlink` (behind `raw://` the download assist asks
+again and mavsdk's step is `MAVSDK_ASSISTED_RETRY_S`): there mavsdk itself re-requests a lost item after this
 long. Each download that ends lost doubles it for the next (up to `MAVSDK_DOWNLOAD_RETRY_MAX_S`): on a link
 whose round trip is longer, mavsdk's early re-request reaches PX4 after its next request, and PX4 ends the
 download with ERROR ("Req. WP was unexpected")."""

@@ -2,45 +2,8 @@
 
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import common as mavlink2
-
 from companion.transfer_assist import COUNT_AGAIN_S, UploadAssist, read
-
-FENCE = mavlink2.MAV_MISSION_TYPE_FENCE
-MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
-
-
-class Clock:
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-def _mav(system: int) -> mavlink2.MAVLink:
-    return mavlink2.MAVLink(None, srcSystem=system, srcComponent=1 if system == 1 else 190)
-
-
-GCS, VEHICLE = _mav(245), _mav(1)
-
-
-def count(n: int, kind: int = FENCE) -> bytes:
-    return GCS.mission_count_encode(1, 1, n, kind).pack(GCS)
-
-
-def item(seq: int, kind: int = FENCE) -> bytes:
-    return GCS.mission_item_int_encode(
-        1, 1, seq, 5, 5003, 0, 1, 4.0, 0, 0, 0, -353632610 + seq, 1491652300, 0.0, kind
-    ).pack(GCS)
-
-
-def request(seq: int, kind: int = FENCE) -> bytes:
-    return VEHICLE.mission_request_int_encode(245, 190, seq, kind).pack(VEHICLE)
-
-
-def ack(kind: int = FENCE) -> bytes:
-    return VEHICLE.mission_ack_encode(245, 190, 0, kind).pack(VEHICLE)
+from tests.companion.mission_frames import FENCE, GCS, MISSION, Clock, ack, count, item, request
 
 
 def assist() -> tuple[UploadAssist, list[bytes], Clock]:

@@ -560,3 +560,34 @@ def test_a_fence_read_that_is_never_answered_is_retried_then_exits_4():
     assert "download_geofence failed: the vehicle stopped answering" in str(error)
     assert "gave up at the 4 s deadline; the vehicle's geofence could not be read" in str(error)
     assert any("download attempt 2" in line for line in got.log)
+
+
+def _one_download(fence: list, caught: dict):
+    """A `before` hook: put `fence` on the vehicle, then read it in one mavsdk download (no retry)."""
+
+    async def read_fence(session, relay, vehicle):
+        vehicle.call(vehicle.vehicle.set_fence, fence)
+        caught["items"] = await session.uploader.download(MissionType.FENCE)
+        return True
+
+    return read_fence
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "faults", "zones"),
+    [("ardupilot", LinkFaults(loss=0.2), 50), ("px4", LinkFaults(delay_ms=200, jitter_ms=100), 5)],
+    ids=["20-percent-loss", "200-ms-delay"],
+)
+def test_a_fence_is_read_in_one_download_through_loss_or_delay(autopilot, faults, zones):
+    """The download assist. At 20 % loss both ways mavsdk alone loses most 204-item reads (5 tries of one
+    item all lost; this seed fails without the assist's re-asks). At 200 +- 100 ms mavsdk's default 0.5 s
+    re-requests overtake PX4's answers and PX4 ends the download on the first one that arrives after the
+    next request (about 9 reads in 10 of 24 items): the assist asks again only after the round trip."""
+    caught = {}
+    fence = big_fence(zones)
+    got = run(
+        Case(autopilot, kind=MissionType.FENCE, netem=faults, seed=11, before=_one_download(fence, caught))
+    )
+    assert got.error is None, got.error
+    assert first_difference(fence, caught["items"], autopilot=autopilot) is None
+    assert (got.faulted("lost") > 20) == (faults.loss > 0)
