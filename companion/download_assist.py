@@ -9,69 +9,34 @@ link whose round trip is near or above the step, its early re-requests reach PX4
 which PX4 answers with ERROR ("Req. WP was unexpected") and ends the download.
 
 The assist watches mavsdk's REQUEST_LIST and REQUEST_INT and the vehicle's answers (MISSION_COUNT, the
-requested MISSION_ITEM_INT), measures the round trip of every exchange answered at the first try (RFC
-6298: smoothed time and variation, Karn's rule; and the slowest recent answer) and re-sends an
-unanswered request after `RoundTrip.timeout_s`, doubled for each try of the same request (`MAX_WAIT_S`
-at most). mavsdk's own step is lengthened meanwhile (`transfer_types.MAVSDK_ASSISTED_RETRY_S`), so its 5
-tries run out only on a vehicle that stays silent. A second MISSION_COUNT for a download mavsdk has
-already begun (the answer to a repeated REQUEST_LIST, or a duplicated datagram) is kept from mavsdk:
-mavsdk would start its list again on it without dropping the items it holds. Every other frame passes
-unchanged. The state ends with mavsdk's MISSION_ACK (done or cancelled), the start of an upload, or when
-mavsdk itself must have given up on the open request (`GIVE_UP_S`). The vehicle's MISSION_ACK does not
-end it: mavsdk's download never reads one (PX4's ERROR leaves it waiting), and a stray late one must not
-end the assist early.
+requested MISSION_ITEM_INT), measures the round trip of every exchange answered at the first try (RFC 6298:
+smoothed time and variation, Karn's rule; and the slowest recent answer) and re-sends an unanswered request
+after `RoundTrip.timeout_s`, doubled for each try of the same request up to `BACKOFF_CAP_S` (or the round-trip
+wait itself, if longer), so that many tries fit in mavsdk's give-up. mavsdk's own step is lengthened meanwhile
+(`transfer_types.MAVSDK_ASSISTED_RETRY_S`), so its 5 tries run out only on a vehicle that stays silent. A
+second MISSION_COUNT for a download mavsdk has already begun (the answer to a repeated REQUEST_LIST, or a
+duplicated datagram) is kept from mavsdk: mavsdk would start its list again on it without dropping the items
+it holds. Every other frame passes unchanged. The state ends with mavsdk's MISSION_ACK (done or cancelled),
+the start of an upload, or when mavsdk itself must have given up on the open request (`GIVE_UP_S`). The
+vehicle's MISSION_ACK does not end it: mavsdk's download never reads one (PX4's ERROR leaves it waiting), and
+a stray late one must not end the assist early.
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from companion.link_signing import frames
+from companion.round_trip import RoundTrip
 from companion.transfer_assist import ACK, COUNT, ITEM_INT, REQUEST_INT, REQUEST_LIST, read
 from companion.transfer_types import MAVSDK_ASSISTED_RETRY_S, MAVSDK_RETRIES
 
-FIRST_WAIT_S = 1.0
-"""The wait before the first re-ask while no round trip has been measured (RFC 6298's initial RTO)."""
-MIN_WAIT_S = 0.2
-MAX_WAIT_S = 2.0
-"""Bounds of the wait before a re-ask; the upper one also caps the doubling, and stays at or below
-mavsdk's assisted step, so that the assist, not mavsdk, is the one asking again."""
-RECENT = 32
-SLOWEST_FACTOR = 1.5
+BACKOFF_CAP_S = 1.0
 GIVE_UP_S = MAVSDK_ASSISTED_RETRY_S * MAVSDK_RETRIES
 """After this long without an answer to one request mavsdk has ended the download with TIMEOUT."""
-
-
-class RoundTrip:
-    """Smoothed round-trip time and variation of answered requests (RFC 6298's estimator), and the
-    slowest of the last `RECENT` answers: the wait is at least `SLOWEST_FACTOR` times that, so that on a
-    jittery link a re-ask is not sent while the answer is merely slow (PX4 would take the re-ask, arriving
-    after the next request, as out of order and end the download)."""
-
-    def __init__(self) -> None:
-        self.smoothed_s: float | None = None
-        self.variation_s = 0.0
-        self._recent: deque[float] = deque(maxlen=RECENT)
-
-    def sample(self, rtt_s: float) -> None:
-        self._recent.append(rtt_s)
-        if self.smoothed_s is None:
-            self.smoothed_s, self.variation_s = rtt_s, rtt_s / 2.0
-            return
-        self.variation_s = 0.75 * self.variation_s + 0.25 * abs(self.smoothed_s - rtt_s)
-        self.smoothed_s = 0.875 * self.smoothed_s + 0.125 * rtt_s
-
-    @property
-    def timeout_s(self) -> float:
-        """How long an answer may take before it counts as lost."""
-        if self.smoothed_s is None:
-            return FIRST_WAIT_S
-        wait_s = max(self.smoothed_s + 4.0 * self.variation_s, SLOWEST_FACTOR * max(self._recent))
-        return min(MAX_WAIT_S, max(MIN_WAIT_S, wait_s))
 
 
 @dataclass
@@ -100,12 +65,18 @@ class DownloadAssist:
     `tick()` often (the link's reader calls it every few tens of ms); `send` puts frames on the link.
     Thread-safe."""
 
-    def __init__(self, send: Callable[[bytes], None], *, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        send: Callable[[bytes], None],
+        *,
+        round_trip: RoundTrip | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self._send = send
         self._clock = clock
         self._lock = threading.Lock()
         self._download: _Download | None = None
-        self.round_trip = RoundTrip()
+        self.round_trip = round_trip or RoundTrip()
         self.asked = 0
         """Requests sent again by the assist."""
 
@@ -165,6 +136,12 @@ class DownloadAssist:
             self.round_trip.sample(self._clock() - ask.sent_at)
         download.ask = None
 
+    def silent_s(self) -> float:
+        """How long the open request has gone unanswered (0 when none is open)."""
+        with self._lock:
+            ask = self._download.ask if self._download is not None else None
+            return 0.0 if ask is None else self._clock() - ask.first_at
+
     def tick(self) -> None:
         """Send the open request again once its answer is overdue."""
         with self._lock:
@@ -175,7 +152,8 @@ class DownloadAssist:
             if self._clock() - ask.first_at > GIVE_UP_S:
                 self._download = None
                 return
-            wait_s = min(MAX_WAIT_S, self.round_trip.timeout_s * 2.0**ask.tries)
+            first_s = self.round_trip.timeout_s
+            wait_s = min(max(BACKOFF_CAP_S, first_s), first_s * 2.0**ask.tries)
             if self._clock() - ask.sent_at < wait_s:
                 return
             ask.tries += 1

@@ -80,6 +80,10 @@ def _call_name(verb: str, mission_type: MissionType) -> str:
     return f"{verb}_{NAMES[MissionType(mission_type)].replace(' ', '_')}"
 
 
+SILENCE_POLL_S = 0.1
+"""How often a download behind `raw://` looks at how long the vehicle has been silent."""
+
+
 class MavsdkUploader:
     """mavsdk 4 (`mavsdk.asyncio`) as companion computer: connect, find the autopilot, move MissionRaw lists.
 
@@ -364,8 +368,11 @@ class MavsdkUploader:
         bound_s = wait_bound_s(self.timeout_s, DOWNLOAD_ITEMS) if bound_s is None else bound_s
         assisted = self._bridge is not None  # the download assist re-asks, paced by the round trip
         self._retry_every(MAVSDK_ASSISTED_RETRY_S if assisted else self._download_retry_s)
+        fetching = self._bounded(bound_s, fetch())
+        if assisted:
+            fetching = self._unless_silent(fetching)
         try:
-            items = [from_mavsdk(item) for item in await self._bounded(bound_s, fetch())]
+            items = [from_mavsdk(item) for item in await fetching]
         except MissionRawError as exc:
             if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
                 error = classify(call, exc)
@@ -376,9 +383,24 @@ class MavsdkUploader:
         except TimeoutError as exc:
             await self._cancel(self.mission_raw.cancel_mission_download)
             self._pace_downloads(lost=True)
-            raise TransferLost(call, f"no answer within {bound_s:g} s") from exc
+            silent = assisted and self._bridge.downloads.silent_s() > self.timeout_s
+            raise TransferLost(call, f"no answer within {self.timeout_s if silent else bound_s:g} s") from exc
         self._pace_downloads(lost=False)
         return items
+
+    async def _unless_silent(self, call: Awaitable[T]) -> T:
+        """`call`, ended by TimeoutError once the download assist has seen its open request go unanswered
+        for `timeout_s` (`--timeout` bounds each wait; mavsdk's own give-up behind `raw://` is longer)."""
+        task = asyncio.ensure_future(call)
+        try:
+            while True:
+                done, _ = await asyncio.wait([task], timeout=SILENCE_POLL_S)
+                if done:
+                    return task.result()
+                if self._bridge.downloads.silent_s() > self.timeout_s:
+                    raise TimeoutError
+        finally:
+            task.cancel()
 
     def _pace_downloads(self, *, lost: bool) -> None:
         """mavsdk's re-request interval for the next download: doubled (up to the maximum) after a lost

@@ -20,6 +20,7 @@ from collections.abc import Callable
 from typing import Any
 
 from companion.download_assist import DownloadAssist
+from companion.round_trip import RoundTrip
 from companion.transfer_assist import UploadAssist
 
 RAW_URL = "raw://"
@@ -34,8 +35,9 @@ class RawBridge:
         self._lock = threading.Lock()
         self._mavsdk: Any = None
         self._write: Callable[[bytes], None] | None = None
-        self.uploads = UploadAssist(self._send)
-        self.downloads = DownloadAssist(self._send)
+        round_trip = RoundTrip()
+        self.uploads = UploadAssist(self._send, round_trip=round_trip)
+        self.downloads = DownloadAssist(self._send, round_trip=round_trip)
 
     def attach_link(self, write: Callable[[bytes], None]) -> None:
         """Where mavsdk's outgoing frames go (`MavlinkLink.write_frames`)."""

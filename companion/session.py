@@ -120,6 +120,8 @@ class VehicleSession:
             raise ConnectionTimeout(exc.url, f"{exc.reason} ({hint})") from exc
         state = self.link.state
         self.uploader.ardupilot = self.autopilot == "ardupilot"
+        if bridge is not None:
+            bridge.uploads.resend_items = self.uploader.ardupilot
         self.log(f"connected: system {state.system_id}, autopilot {state.autopilot}")
 
     def close(self) -> None:

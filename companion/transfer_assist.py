@@ -15,6 +15,12 @@ only by its own step timeouts, i.e. by a silent vehicle (the companion lengthens
 assisting: `transfer_types.MAVSDK_ASSISTED_RETRY_S`). A request for the next item, a skip ahead and every
 other message reach mavsdk unchanged. The COUNT is sent again (as mavsdk would after its step timeout) if
 no request follows it within `COUNT_AGAIN_S`: the vehicle has not started, so a repeat only restarts it.
+With `resend_items` (ArduPilot), the latest item is also sent once more, unasked, when the vehicle has not
+requested the next one within the measured round trip (`companion.round_trip`): ArduPilot re-requests only
+after 1 s, takes the item if it was the one lost, and otherwise answers INVALID_SEQUENCE and goes on (its
+`handle_mission_item`), a NACK `companion.mavsdk_watch` keeps from mavsdk. The last item is never sent
+unasked: ArduPilot, done with the upload, would log an internal error for it. At 20 % loss each way this
+halves the time a lost exchange costs an ArduPilot upload.
 The state ends with the vehicle's or mavsdk's MISSION_ACK, a new COUNT or a download's request list.
 """
 
@@ -29,6 +35,7 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from companion.link_signing import frames
+from companion.round_trip import RoundTrip
 from missions.signing import MAGIC_V2
 
 HEADER_BYTES = 10
@@ -75,24 +82,40 @@ def read(frame: bytes) -> Heard | None:
 @dataclass
 class _Upload:
     mission_type: int
+    count: int
     count_frame: bytes
     count_at: float
     items: dict[int, bytes] = field(default_factory=dict)
     next_seq: int = 0
     requested: bool = False
+    latest_at: float = 0.0
+    """When the latest item (`next_seq` - 1) was last sent."""
+    latest_again: bool = False
+    """The latest item has been sent more than once (no round-trip sample from its answer)."""
 
 
 class UploadAssist:
     """`outgoing(data)` for mavsdk's frames, `incoming(frame)` (False: answered here) for the vehicle's,
     `tick()` now and then; `send` puts frames on the link. Thread-safe."""
 
-    def __init__(self, send: Callable[[bytes], None], *, clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        send: Callable[[bytes], None],
+        *,
+        round_trip: RoundTrip | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self._send = send
         self._clock = clock
         self._lock = threading.Lock()
         self._upload: _Upload | None = None
+        self.round_trip = round_trip or RoundTrip()
+        self.resend_items = False
+        """Send the latest item again unasked when the next request is overdue (ArduPilot only)."""
         self.answered = 0
         """Repeated requests answered from the kept copies (kept from mavsdk)."""
+        self.resent = 0
+        """Items sent again unasked."""
 
     def outgoing(self, data: bytes) -> None:
         """mavsdk's frames, before they are sent."""
@@ -102,7 +125,7 @@ class UploadAssist:
                 continue
             with self._lock:
                 if heard.msgid == COUNT:
-                    self._upload = _Upload(heard.mission_type, frame, self._clock())
+                    self._upload = _Upload(heard.mission_type, heard.seq, frame, self._clock())
                 elif heard.msgid in (ACK, REQUEST_LIST):
                     self._upload = None
                 elif heard.msgid == ITEM_INT:
@@ -113,7 +136,9 @@ class UploadAssist:
         upload = self._upload
         if upload is not None and heard.mission_type == upload.mission_type:
             upload.items[heard.seq] = frame
-            upload.next_seq = max(upload.next_seq, heard.seq + 1)
+            if heard.seq >= upload.next_seq:
+                upload.next_seq = heard.seq + 1
+                upload.latest_at, upload.latest_again = self._clock(), False
 
     def incoming(self, frame: bytes) -> bool:
         """One frame from the vehicle: True to hand it to mavsdk, False when answered here."""
@@ -132,17 +157,36 @@ class UploadAssist:
             upload.requested = True
             kept = upload.items.get(heard.seq) if heard.seq < upload.next_seq else None
             if kept is None:
+                if heard.seq == upload.next_seq and upload.next_seq > 0 and not upload.latest_again:
+                    self.round_trip.sample(self._clock() - upload.latest_at)
                 return True
             self.answered += 1
+            if heard.seq == upload.next_seq - 1:
+                upload.latest_at, upload.latest_again = self._clock(), True
         self._send(kept)
         return False
 
     def tick(self) -> None:
-        """Send the COUNT again when no request has followed it for `COUNT_AGAIN_S`."""
+        """Send the COUNT again when no request has followed it for `COUNT_AGAIN_S`; with `resend_items`,
+        the latest item once more when the next request is overdue."""
         with self._lock:
-            upload = self._upload
-            if upload is None or upload.requested or self._clock() - upload.count_at < COUNT_AGAIN_S:
-                return
-            upload.count_at = self._clock()
-            frame = upload.count_frame
-        self._send(frame)
+            frame = self._due(self._upload) if self._upload is not None else None
+        if frame is not None:
+            self._send(frame)
+
+    def _due(self, upload: _Upload) -> bytes | None:
+        """The frame to send now, if any (under the lock)."""
+        now = self._clock()
+        if not upload.requested:
+            if now - upload.count_at < COUNT_AGAIN_S:
+                return None
+            upload.count_at = now
+            return upload.count_frame
+        latest = upload.next_seq - 1
+        if not self.resend_items or upload.latest_again or not 0 <= latest < upload.count - 1:
+            return None
+        if now - upload.latest_at < self.round_trip.timeout_s:
+            return None
+        upload.latest_at, upload.latest_again = now, True
+        self.resent += 1
+        return upload.items[latest]

@@ -4,14 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from companion.download_assist import (
-    FIRST_WAIT_S,
-    GIVE_UP_S,
-    MAX_WAIT_S,
-    MIN_WAIT_S,
-    DownloadAssist,
-    RoundTrip,
-)
+from companion.download_assist import BACKOFF_CAP_S, GIVE_UP_S, DownloadAssist
+from companion.round_trip import FIRST_WAIT_S
 from tests.companion.mission_frames import (
     FENCE,
     GCS,
@@ -51,23 +45,6 @@ def started(rtt_s: float = 0.1) -> tuple[DownloadAssist, list[bytes], Clock]:
     return helper, sent, clock
 
 
-def test_the_round_trip_sets_the_wait_within_its_bounds():
-    trip = RoundTrip()
-    assert trip.timeout_s == FIRST_WAIT_S
-    trip.sample(0.01)
-    assert trip.timeout_s == MIN_WAIT_S
-    for _ in range(40):
-        trip.sample(0.4)
-    assert trip.timeout_s == pytest.approx(0.6)  # 1.5 x the slowest recent answer: steady, no variation
-    for _ in range(40):
-        trip.sample(0.3)
-        trip.sample(0.5)
-    assert trip.timeout_s == pytest.approx(trip.smoothed_s + 4.0 * trip.variation_s)  # the variation rules
-    assert trip.timeout_s > 0.75
-    trip.sample(30.0)
-    assert trip.timeout_s == MAX_WAIT_S
-
-
 def test_an_unanswered_item_request_is_sent_again_after_the_measured_wait_and_then_doubled():
     helper, sent, clock = started(rtt_s=0.1)
     wait = helper.round_trip.timeout_s
@@ -85,11 +62,12 @@ def test_an_unanswered_item_request_is_sent_again_after_the_measured_wait_and_th
     clock.now += 2 * wait * 0.02
     helper.tick()
     assert sent == [frame, frame]
-    for _ in range(3):  # the doubling stops at MAX_WAIT_S
-        clock.now += MAX_WAIT_S
+    for _ in range(3):  # the doubling stops at BACKOFF_CAP_S
+        clock.now += BACKOFF_CAP_S
         helper.tick()
     assert len(sent) == 5
     assert helper.asked == 5
+    assert helper.silent_s() == pytest.approx(clock.now - 100.0 - 0.1)
 
 
 def test_an_answered_request_is_not_asked_again_and_only_first_tries_are_measured():

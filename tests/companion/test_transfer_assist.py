@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from companion.transfer_assist import COUNT_AGAIN_S, UploadAssist, read
 from tests.companion.mission_frames import FENCE, GCS, MISSION, Clock, ack, count, item, request
 
@@ -86,3 +88,43 @@ def test_several_frames_in_one_buffer_and_signed_frames_are_read():
     signed += bytes(13)
     assert not helper.incoming(bytes(signed))
     assert sent == [item(0)]
+
+
+def test_ardupilots_latest_item_is_sent_once_more_unasked_when_the_next_request_is_overdue():
+    helper, sent, clock = assist()
+    helper.resend_items = True
+    helper.outgoing(count(3))
+    assert helper.incoming(request(0))
+    helper.outgoing(item(0))
+    clock.now += 0.05
+    assert helper.incoming(request(1))  # answered at the first try: a round-trip sample
+    assert helper.round_trip.smoothed_s == pytest.approx(0.05)
+    helper.outgoing(item(1))
+    wait = helper.round_trip.timeout_s
+    clock.now += wait * 0.9
+    helper.tick()
+    assert sent == []
+    clock.now += wait * 0.2
+    helper.tick()
+    assert sent == [item(1)]  # the vehicle takes it if it was lost, NACKs it (kept from mavsdk) if not
+    clock.now += 10.0
+    helper.tick()
+    assert sent == [item(1)]  # once: ArduPilot's own re-request follows after 1 s
+    assert not helper.incoming(request(1))  # that re-request is answered from the kept copy
+    assert sent == [item(1), item(1)]
+    assert helper.incoming(request(2))
+    helper.outgoing(item(2))
+    clock.now += 10.0
+    helper.tick()
+    assert sent == [item(1), item(1)]  # never the last item: ArduPilot, done, would flag an error
+    assert helper.resent == 1
+
+
+def test_without_resend_items_nothing_is_sent_unasked():
+    helper, sent, clock = assist()
+    helper.outgoing(count(3))
+    assert helper.incoming(request(0))
+    helper.outgoing(item(0))
+    clock.now += 10.0
+    helper.tick()
+    assert sent == []

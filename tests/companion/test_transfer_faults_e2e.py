@@ -580,14 +580,14 @@ def _one_download(fence: list, caught: dict):
 )
 def test_a_fence_is_read_in_one_download_through_loss_or_delay(autopilot, faults, zones):
     """The download assist. At 20 % loss both ways mavsdk alone loses most 204-item reads (5 tries of one
-    item all lost; this seed fails without the assist's re-asks). At 200 +- 100 ms mavsdk's default 0.5 s
+    item all lost; this seed fails without the assist's re-asks; `--timeout` 10 s, the default, bounds the
+    silence on one item). At 200 +- 100 ms mavsdk's default 0.5 s
     re-requests overtake PX4's answers and PX4 ends the download on the first one that arrives after the
     next request (about 9 reads in 10 of 24 items): the assist asks again only after the round trip."""
     caught = {}
     fence = big_fence(zones)
-    got = run(
-        Case(autopilot, kind=MissionType.FENCE, netem=faults, seed=11, before=_one_download(fence, caught))
-    )
+    read = _one_download(fence, caught)
+    got = run(Case(autopilot, kind=MissionType.FENCE, timeout_s=10.0, netem=faults, seed=11, before=read))
     assert got.error is None, got.error
     assert first_difference(fence, caught["items"], autopilot=autopilot) is None
     assert (got.faulted("lost") > 20) == (faults.loss > 0)
