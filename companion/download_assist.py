@@ -35,6 +35,10 @@ from companion.transfer_assist import ACK, COUNT, ITEM_INT, REQUEST_INT, REQUEST
 from companion.transfer_types import MAVSDK_ASSISTED_RETRY_S, MAVSDK_RETRIES
 
 BACKOFF_CAP_S = 1.0
+IN_ORDER_MIN_WAIT_S = 0.5
+"""The shortest wait before a re-ask to a vehicle that ends a download on a request older than the one
+before (PX4): mavsdk's own default, so that a stall on our side (a loaded companion computer) costs no more
+than it would without the assist."""
 GIVE_UP_S = MAVSDK_ASSISTED_RETRY_S * MAVSDK_RETRIES
 """After this long without an answer to one request mavsdk has ended the download with TIMEOUT."""
 
@@ -77,6 +81,9 @@ class DownloadAssist:
         self._lock = threading.Lock()
         self._download: _Download | None = None
         self.round_trip = round_trip or RoundTrip()
+        self.min_wait_s = IN_ORDER_MIN_WAIT_S
+        """The shortest wait before a re-ask: `IN_ORDER_MIN_WAIT_S` unless the vehicle serves requests in
+        any order (ArduPilot: `round_trip.MIN_WAIT_S`)."""
         self.asked = 0
         """Requests sent again by the assist."""
 
@@ -152,7 +159,7 @@ class DownloadAssist:
             if self._clock() - ask.first_at > GIVE_UP_S:
                 self._download = None
                 return
-            first_s = self.round_trip.timeout_s
+            first_s = max(self.min_wait_s, self.round_trip.timeout_s)
             wait_s = min(max(BACKOFF_CAP_S, first_s), first_s * 2.0**ask.tries)
             if self._clock() - ask.sent_at < wait_s:
                 return

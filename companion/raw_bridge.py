@@ -19,8 +19,8 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
-from companion.download_assist import DownloadAssist
-from companion.round_trip import RoundTrip
+from companion.download_assist import IN_ORDER_MIN_WAIT_S, DownloadAssist
+from companion.round_trip import MIN_WAIT_S, RoundTrip
 from companion.transfer_assist import UploadAssist
 
 RAW_URL = "raw://"
@@ -38,6 +38,12 @@ class RawBridge:
         round_trip = RoundTrip()
         self.uploads = UploadAssist(self._send, round_trip=round_trip)
         self.downloads = DownloadAssist(self._send, round_trip=round_trip)
+
+    def flavour(self, *, ardupilot: bool) -> None:
+        """Tune the assists to the autopilot: ArduPilot takes an unasked item and serves download requests
+        in any order; PX4 ends a download on a stale request."""
+        self.uploads.resend_items = ardupilot
+        self.downloads.min_wait_s = MIN_WAIT_S if ardupilot else IN_ORDER_MIN_WAIT_S
 
     def attach_link(self, write: Callable[[bytes], None]) -> None:
         """Where mavsdk's outgoing frames go (`MavlinkLink.write_frames`)."""

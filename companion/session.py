@@ -121,7 +121,7 @@ class VehicleSession:
         state = self.link.state
         self.uploader.ardupilot = self.autopilot == "ardupilot"
         if bridge is not None:
-            bridge.uploads.resend_items = self.uploader.ardupilot
+            bridge.flavour(ardupilot=self.uploader.ardupilot)
         self.log(f"connected: system {state.system_id}, autopilot {state.autopilot}")
 
     def close(self) -> None:

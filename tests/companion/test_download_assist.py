@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from companion.download_assist import BACKOFF_CAP_S, GIVE_UP_S, DownloadAssist
-from companion.round_trip import FIRST_WAIT_S
+from companion.download_assist import BACKOFF_CAP_S, GIVE_UP_S, IN_ORDER_MIN_WAIT_S, DownloadAssist
+from companion.round_trip import FIRST_WAIT_S, MIN_WAIT_S
 from tests.companion.mission_frames import (
     FENCE,
     GCS,
@@ -20,10 +20,13 @@ from tests.companion.mission_frames import (
 )
 
 
-def assist() -> tuple[DownloadAssist, list[bytes], Clock]:
+def assist(min_wait_s: float = MIN_WAIT_S) -> tuple[DownloadAssist, list[bytes], Clock]:
+    """An assist for a vehicle that serves requests in any order (ArduPilot), unless `min_wait_s` says."""
     sent: list[bytes] = []
     clock = Clock()
-    return DownloadAssist(sent.append, clock=clock), sent, clock
+    helper = DownloadAssist(sent.append, clock=clock)
+    helper.min_wait_s = min_wait_s
+    return helper, sent, clock
 
 
 def ask_item(helper: DownloadAssist, seq: int, kind: int = FENCE) -> bytes:
@@ -36,9 +39,9 @@ def answer(helper: DownloadAssist, seq: int, kind: int = FENCE) -> bool:
     return helper.incoming(item(seq, kind, by=VEHICLE))
 
 
-def started(rtt_s: float = 0.1) -> tuple[DownloadAssist, list[bytes], Clock]:
+def started(rtt_s: float = 0.1, min_wait_s: float = MIN_WAIT_S) -> tuple[DownloadAssist, list[bytes], Clock]:
     """A fence download past its COUNT, the list's round trip measured at `rtt_s`."""
-    helper, sent, clock = assist()
+    helper, sent, clock = assist(min_wait_s)
     helper.outgoing(request_list())
     clock.now += rtt_s
     assert helper.incoming(count(5, by=VEHICLE))
@@ -160,3 +163,15 @@ def test_other_lists_and_an_upload_pass_untouched():
     clock2.now += 10.0
     helper2.tick()
     assert sent2 == []
+
+
+def test_a_vehicle_that_ends_downloads_on_stale_requests_is_asked_again_no_sooner_than_mavsdk_would():
+    assert DownloadAssist(print).min_wait_s == IN_ORDER_MIN_WAIT_S  # PX4 unless told otherwise
+    helper, sent, clock = started(rtt_s=0.001, min_wait_s=IN_ORDER_MIN_WAIT_S)
+    frame = ask_item(helper, 0)
+    clock.now += IN_ORDER_MIN_WAIT_S * 0.99
+    helper.tick()
+    assert sent == []  # the round trip alone would allow 0.2 s
+    clock.now += IN_ORDER_MIN_WAIT_S * 0.02
+    helper.tick()
+    assert sent == [frame]
