@@ -169,6 +169,18 @@ def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
+NORM_ROW = 256  # rows at least this long take the square root (on shorter ones np.hypot is faster)
+
+
+def norm(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """The lengths of vectors (dx, dy), elementwise, within an ulp or two of ``np.hypot``: a long row
+    takes the square root of the sum of squares, several times faster (hypot guards against an overflow
+    that metre coordinates never reach)."""
+    if np.size(dx) < NORM_ROW:
+        return np.hypot(dx, dy)
+    return np.sqrt(dx * dx + dy * dy)
+
+
 def translate(geoms: Any, offset: np.ndarray) -> Any:
     """Geometry (or an array of it) shifted by ``-offset``: to the local frame."""
     return shapely.transform(geoms, lambda coords: coords - offset)

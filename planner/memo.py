@@ -51,9 +51,10 @@ class VisibilityMemo:
         self._nodes = nodes  # sorted keys of every corner of the scene (vertex ids, or arc keys)
         self._kept: dict[int, Row] = {}
         self._cells = 0
-        # what the current search found, merged into the rows when the next one starts: a search never
-        # asks again about a segment it tested, so its own answers only serve later searches
-        self._pending: list[tuple[int, Row]] = []
+        # what the current search found (corner, subset id, ends, statuses, blockers, as tested), merged
+        # into the rows when the next one starts: a search never asks again about a segment it tested, so
+        # its own answers only serve later searches (and a one-shot plan never pays for keeping them)
+        self._pending: list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]] = []
         self._masks: list[np.ndarray] = []
         self._mask_ids: dict[bytes, int] = {}
         self._neighbours: dict[tuple[int, int], Neighbours | None] = {}  # None: reached once, not learned
@@ -74,7 +75,13 @@ class VisibilityMemo:
 
     def _merge(self) -> None:
         """Merge what the last search found into the rows (while they stay within MAX_CELLS)."""
-        for v, new in self._pending:
+        for v, mask_id, ends, status, blocker in self._pending:
+            keep = (ends >= 0) & ((status == VISIBLE) | (status == BLOCKED))
+            if not keep.any():
+                continue
+            idx = np.searchsorted(self._nodes, ends[keep]).astype(np.int32)
+            masks = np.full(len(idx), mask_id, dtype=np.int16)
+            new: Row = (idx, status[keep].astype(np.int8), masks, blocker[keep].astype(np.int32))
             row = self._kept.get(v)
             before = 0 if row is None else len(row[0])
             if self._cells + len(new[0]) > MAX_CELLS:
@@ -168,16 +175,8 @@ class MemoView:
 
     def store(self, v: int, ends: np.ndarray, status: np.ndarray, blocker: np.ndarray) -> None:
         """Keep the VISIBLE and BLOCKED answers of this search (``blocker`` -1 where not known)."""
-        memo = self._memo
-        if v < 0 or self._id < 0:
-            return
-        keep = (ends >= 0) & ((status == VISIBLE) | (status == BLOCKED))
-        if keep.any():
-            idx = np.searchsorted(memo._nodes, ends[keep]).astype(np.int32)
-            mask_id = np.full(len(idx), self._id, dtype=np.int16)
-            memo._pending.append(
-                (v, (idx, status[keep].astype(np.int8), mask_id, blocker[keep].astype(np.int32)))
-            )
+        if v >= 0 and self._id >= 0:
+            self._memo._pending.append((v, self._id, ends, status.copy(), blocker))
 
 
 def answer(memo: MemoView | None, row: int, ends: np.ndarray, test: Test) -> np.ndarray:

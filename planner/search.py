@@ -27,12 +27,14 @@ import math
 
 import numpy as np
 
+from planner.geometry import norm
 from planner.memo import MemoView, Neighbours, answer
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
 CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
+TWO_STAGE_NODES = 1500  # corners above which the tangency test at a node runs in two stages (cheaper)
 
 
 def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
@@ -89,6 +91,9 @@ def shortest_path(
     next_dx, next_dy = nxt[:, 0] - xs, nxt[:, 1] - ys
     goal_x, goal_y = float(goal[0]), float(goal[1])
     tol = active.tol
+    # a band at least as wide as any corner's (tol times its distance from a node): no corner is farther
+    # from another than the diagonal of their box, here grown by a relative 1e-6 against rounding
+    wide = tol * float(np.hypot(*np.ptp(pos, axis=0))) * (1.0 + 1e-6)
     g = np.full(n + 2, np.inf)
     parent = np.full(n + 2, -1, dtype=np.intp)
     settled = np.zeros(n + 2, dtype=bool)
@@ -98,21 +103,38 @@ def shortest_path(
 
     def candidates(v: int, ax: float, ay: float, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """The corners whose segment from node v is tangent at both ends, leaving out ``skip``, and
-        their distances from v (for every corner)."""
+        their distances from v.
+
+        On a large map tangency at corner v is tested first with the widest band any corner can have
+        (``wide``, no distances needed), and the exact tests run on the third or so that is left."""
         rx, ry = xs - ax, ys - ay
-        dist_to = np.hypot(rx, ry)
-        band = tol * dist_to
-        # tangent at the candidate: its ring neighbours not on opposite sides of the line
-        cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
-        if skip is not None:
-            cand &= ~skip
+        sub, at_v = None, None
         if v < n:
-            # and tangent at v
             pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
             nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
-            cand &= _not_opposite(rx * pay - ry * pax, rx * nay - ry * nax, band)
+            at_v = (rx * pay - ry * pax, rx * nay - ry * nax)
+            if n > TWO_STAGE_NODES:
+                keep = _not_opposite(*at_v, wide)
+                if skip is not None:
+                    keep &= ~skip
+                sub = np.flatnonzero(keep)
+                rx, ry, at_v = rx[sub], ry[sub], (at_v[0][sub], at_v[1][sub])
+        dist_to = norm(rx, ry)
+        band = tol * dist_to
+        # tangent at the candidate: its ring neighbours not on opposite sides of the line
+        if sub is None:
+            cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
+            if skip is not None:
+                cand &= ~skip
+        else:
+            pdx, pdy, ndx, ndy = prev_dx[sub], prev_dy[sub], next_dx[sub], next_dy[sub]
+            cand = _not_opposite(rx * pdy - ry * pdx, rx * ndy - ry * ndx, band)
+        if at_v is not None:
+            # and tangent at v
+            cand &= _not_opposite(*at_v, band)
         cand &= dist_to > 0.0
-        return np.flatnonzero(cand), dist_to
+        ids = np.flatnonzero(cand)
+        return (ids if sub is None else sub[ids]), dist_to[ids]
 
     def unshadowed(v: int, ids: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of the corners ``ids`` (at distances ``dist`` from node v) no nearby convex obstacle
@@ -127,9 +149,9 @@ def shortest_path(
         """Every visible candidate of corner v (settled or not), tested at once and kept in the memo."""
         assert memo is not None
         a = pos[v]
-        ids, dist_to = candidates(v, float(a[0]), float(a[1]), None)
-        seen, chunk_order, chunk_dist = unshadowed(v, ids, dist_to[ids])
-        ids = ids[seen]
+        ids, dist = candidates(v, float(a[0]), float(a[1]), None)
+        seen, chunk_order, chunk_dist = unshadowed(v, ids, dist)
+        ids, dist = ids[seen], dist[seen]
         a_id = int(vid[v])
 
         def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -142,8 +164,8 @@ def shortest_path(
         for k in exact:
             status[k] = VISIBLE if active.exact_visible(a, pos[ids[k]]) else BLOCKED
         memo.store(a_id, vid[ids[exact]], status[exact], np.full(len(exact), -1))
-        ids = ids[status == VISIBLE]
-        row = Neighbours(ids, dist_to[ids])
+        visible = status == VISIBLE
+        row = Neighbours(ids[visible], dist[visible])
         memo.keep_neighbours(a_id, row)
         return row
 
@@ -153,8 +175,8 @@ def shortest_path(
         """Whether the segment from corner v to the goal is clear: the first call tests, from the goal,
         every corner that a segment to the goal is tangent at (one staged fan instead of one per node)."""
         if not goal_status:
-            ids, dist_to = candidates(g_id, goal_x, goal_y, None)
-            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist_to[ids])
+            ids, dist = candidates(g_id, goal_x, goal_y, None)
+            seen, chunk_order, chunk_dist = unshadowed(g_id, ids, dist)
             table = np.full(n, UNKNOWN, dtype=np.int8)
             table[ids] = BLOCKED  # hidden, unless found clear below
             seen = ids[seen]
@@ -216,11 +238,10 @@ def shortest_path(
             keep = ~settled[ids] if taut is None else ~settled[ids] & taut
             ids, length = ids[keep], length[keep]
         else:
-            ids, dist_to = candidates(v, float(a[0]), float(a[1]), settled[:n])
-            taut, goal_ok = bends(v, via, ids, dist_to[ids])
+            ids, length = candidates(v, float(a[0]), float(a[1]), settled[:n])
+            taut, goal_ok = bends(v, via, ids, length)
             if taut is not None:
-                ids = ids[taut]
-            length = dist_to[ids]
+                ids, length = ids[taut], length[taut]
         keys = dist + length + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)
@@ -236,7 +257,7 @@ def shortest_path(
         corner = ids < n
         seen = ~corner
         ends = ids[corner]
-        seen[corner], chunk_order, chunk_dist = unshadowed(v, ends, np.hypot(*(pos[ends] - pos[v]).T))
+        seen[corner], chunk_order, chunk_dist = unshadowed(v, ends, norm(*(pos[ends] - pos[v]).T))
         queue.chunks = (chunk_order, chunk_dist)
         queue.ids, queue.keys = ids[seen], queue.keys[seen]
         queue.status = np.full(len(queue.ids), UNKNOWN, dtype=np.int8)

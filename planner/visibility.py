@@ -19,7 +19,7 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from planner.geometry import cross, object_array, ring_arrays
+from planner.geometry import cross, norm, object_array, ring_arrays
 from planner.merge import Blocked
 
 CHUNK = 8
@@ -162,6 +162,9 @@ class Envelope:
     far: np.ndarray  # (P,) inf where no shadow falls
 
 
+_NO_SHADOW = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
+
+
 def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """True for each end that ``envelope`` hides from ``a`` (``dist``: its distance from ``a``)."""
     angle = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
@@ -181,6 +184,8 @@ class Active:
     chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
     chunk_entity: np.ndarray
     chunk_corners: np.ndarray
+    chunk_x: np.ndarray  # (CHUNK, C) chunk_corners' x, a column per chunk: reductions over corners run fast
+    chunk_y: np.ndarray
     chunk_whole: np.ndarray
     nodes: np.ndarray  # vertex ids
     tol: float  # distance tolerance (metres) below which a contact counts as degenerate
@@ -190,7 +195,7 @@ class Active:
         box = self.chunk_box
         dx = np.maximum(np.maximum(box[:, 0] - a[0], a[0] - box[:, 2]), 0.0)
         dy = np.maximum(np.maximum(box[:, 1] - a[1], a[1] - box[:, 3]), 0.0)
-        dist = np.hypot(dx, dy)
+        dist = norm(dx, dy)
         order = np.argsort(dist)
         return order, dist[order]
 
@@ -241,38 +246,41 @@ class Active:
         that are one chunk each (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests,
         for many obstacles at the cost of one look-up per end. Each obstacle's angular extent is narrowed
         by SHADOW_EPS on both sides, so only ends strictly behind it are hidden."""
-        none = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
         near = chunk_order[:chunks]
         near = near[self.chunk_whole[near] & (self.chunk_entity[near] != own)]
         if not len(near):
-            return none
-        rel = self.chunk_corners[near] - a
-        ang = np.arctan2(rel[..., 1], rel[..., 0])
-        base = ang[:, 0]
-        turn = (ang - base[:, None] + np.pi) % (2 * np.pi) - np.pi
-        reach = np.hypot(rel[..., 0], rel[..., 1])
-        far = reach.max(axis=1) + self.tol
-        lo = base + turn.min(axis=1) + SHADOW_EPS
-        hi = base + turn.max(axis=1) - SHADOW_EPS
+            return _NO_SHADOW
+        # (CHUNK, obstacles): corners relative to a, and their directions turned from the first corner's
+        rx, ry = self.chunk_x[:, near] - a[0], self.chunk_y[:, near] - a[1]
+        fx, fy = rx[0], ry[0]
+        turn = np.arctan2(fx * ry - fy * rx, fx * rx + fy * ry)
+        base = np.arctan2(fy, fx)
+        reach = rx * rx + ry * ry
+        far = np.sqrt(reach.max(axis=0)) + self.tol
+        lo = base + turn.min(axis=0) + SHADOW_EPS
+        hi = base + turn.max(axis=0) - SHADOW_EPS
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
-        proper = (hi > lo) & (reach.min(axis=1) > self.tol)
+        proper = (hi > lo) & (reach.min(axis=0) > self.tol * self.tol)
         if not proper.any():
-            return none
+            return _NO_SHADOW
         lo, hi, far = lo[proper], hi[proper], far[proper]
         # to [-pi, pi), splitting the extents that wrap round
         shift = np.floor((lo + np.pi) / (2 * np.pi)) * (2 * np.pi)
         lo, hi = lo - shift, hi - shift
         wrap = hi > np.pi
-        lo = np.concatenate([lo, np.full(int(wrap.sum()), -np.pi)])
-        hi = np.concatenate([np.minimum(hi, np.pi), hi[wrap] - 2 * np.pi])
-        far = np.concatenate([far, far[wrap]])
-        order = np.argsort(far, kind="stable")
-        lo, hi, far = lo[order], hi[order], far[order]
+        if wrap.any():
+            lo = np.concatenate([lo, np.full(int(wrap.sum()), -np.pi)])
+            hi = np.concatenate([np.minimum(hi, np.pi), hi[wrap] - 2 * np.pi])
+            far = np.concatenate([far, far[wrap]])
         breaks = np.sort(np.concatenate([[-np.pi, np.pi], lo, hi]))
-        mid = (breaks[:-1] + breaks[1:]) / 2.0
-        cover = (lo[None, :] < mid[:, None]) & (mid[:, None] < hi[None, :])
-        nearest = cover.argmax(axis=1)  # extents by far ascending: the first that covers casts the envelope
-        return Envelope(breaks, np.where(cover[np.arange(len(mid)), nearest], far[nearest], np.inf))
+        # an extent covers the pieces between the breaks from its lo to its hi; each piece takes the
+        # nearest obstacle's reach among those covering it
+        first = np.searchsorted(breaks, lo)
+        count = np.searchsorted(breaks, hi) - first
+        pieces = np.repeat(first - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
+        nearest = np.full(len(breaks) - 1, np.inf)
+        np.minimum.at(nearest, pieces, np.repeat(far, count))
+        return Envelope(breaks, nearest)
 
     def fan_status(
         self,
@@ -295,7 +303,7 @@ class Active:
         """
         status = np.full(len(ends), VISIBLE, dtype=np.int8)
         crossed = np.full(len(ends), -1, dtype=np.intp)
-        lengths = np.hypot(ends[:, 0] - a[0], ends[:, 1] - a[1])
+        lengths = norm(ends[:, 0] - a[0], ends[:, 1] - a[1])
         reach = float(np.max(lengths, initial=0.0)) + self.tol
         stop = int(np.searchsorted(chunk_dist, reach, side="right"))
         begin = 0
@@ -334,7 +342,7 @@ class Active:
         px, py = scene.vertex[edges, 0], scene.vertex[edges, 1]
         qx, qy = scene.next[edges, 0], scene.next[edges, 1]
         dx, dy = ex - ax, ey - ay
-        band = (tol * np.hypot(dx, dy))[seg]
+        band = (tol * norm(dx, dy))[seg]
         dx, dy, bx, by = dx[seg], dy[seg], ex[seg], ey[seg]
         o1 = dx * (py - ay) - dy * (px - ax)
         o2 = dx * (qy - ay) - dy * (qx - ax)
@@ -415,7 +423,7 @@ def _near_line(a: np.ndarray, b: np.ndarray, box: np.ndarray, grow: float) -> np
     ty = np.where(dx > 0.0, box[:, 1], box[:, 3])
     hi = dx * (sy - ay) - dy * (sx - ax)
     lo = dx * (ty - ay) - dy * (tx - ax)
-    band = grow * np.hypot(dx, dy)
+    band = grow * norm(dx, dy)
     return (lo <= band) & (hi >= -band)
 
 
@@ -423,6 +431,7 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
     """The arrays of ``scene`` restricted to the entities in ``entity_mask`` (the fence always in)."""
     chunks = np.flatnonzero(entity_mask[scene.chunk_entity]) if len(scene.chunk_entity) else np.zeros(0, int)
     nodes = scene.nodes[entity_mask[scene.vertex_entity[scene.nodes]]] if len(scene.nodes) else scene.nodes
+    corners = scene.chunk_corners[chunks]
     return Active(
         scene=scene,
         entity_mask=entity_mask,
@@ -431,7 +440,9 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_box=scene.chunk_box[chunks],
         chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
         chunk_entity=scene.chunk_entity[chunks],
-        chunk_corners=scene.chunk_corners[chunks],
+        chunk_corners=corners,
+        chunk_x=np.ascontiguousarray(corners[..., 0].T),
+        chunk_y=np.ascontiguousarray(corners[..., 1].T),
         chunk_whole=scene.chunk_whole[chunks],
         nodes=nodes,
         tol=tol,
