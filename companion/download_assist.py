@@ -24,14 +24,10 @@ a stray late one must not end the assist early.
 
 from __future__ import annotations
 
-import threading
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from companion.link_signing import frames
-from companion.round_trip import RoundTrip
-from companion.transfer_assist import ACK, COUNT, ITEM_INT, REQUEST_INT, REQUEST_LIST, read
+from companion.transfer_assist import ACK, COUNT, ITEM_INT, REQUEST_INT, REQUEST_LIST, Assist, Heard, read
 from companion.transfer_types import MAVSDK_ASSISTED_RETRY_S, MAVSDK_RETRIES
 
 BACKOFF_CAP_S = 1.0
@@ -64,40 +60,25 @@ class _Download:
     """The vehicle's MISSION_COUNT has reached mavsdk."""
 
 
-class DownloadAssist:
+class DownloadAssist(Assist):
     """`outgoing(data)` for mavsdk's frames, `incoming(frame)` (False: kept from mavsdk) for the vehicle's,
     `tick()` often (the link's reader calls it every few tens of ms); `send` puts frames on the link.
     Thread-safe."""
 
-    def __init__(
-        self,
-        send: Callable[[bytes], None],
-        *,
-        round_trip: RoundTrip | None = None,
-        clock: Callable[[], float] = time.monotonic,
-    ) -> None:
-        self._send = send
-        self._clock = clock
-        self._lock = threading.Lock()
+    def __init__(self, send: Callable[[bytes], None], **options: object) -> None:
+        super().__init__(send, **options)
         self._download: _Download | None = None
-        self.round_trip = round_trip or RoundTrip()
         self.min_wait_s = IN_ORDER_MIN_WAIT_S
         """The shortest wait before a re-ask: `IN_ORDER_MIN_WAIT_S` unless the vehicle serves requests in
         any order (ArduPilot: `round_trip.MIN_WAIT_S`)."""
         self.asked = 0
         """Requests sent again by the assist."""
 
-    def outgoing(self, data: bytes) -> None:
-        """mavsdk's frames, before they are sent."""
-        for frame in frames(data):
-            heard = read(frame)
-            if heard is None:
-                continue
-            with self._lock:
-                if heard.msgid in (REQUEST_LIST, REQUEST_INT):
-                    self._asked(heard.msgid, heard.mission_type, heard.seq, frame)
-                elif heard.msgid in (ACK, COUNT):
-                    self._download = None
+    def _outgoing(self, heard: Heard, frame: bytes) -> None:
+        if heard.msgid in (REQUEST_LIST, REQUEST_INT):
+            self._asked(heard.msgid, heard.mission_type, heard.seq, frame)
+        elif heard.msgid in (ACK, COUNT):
+            self._download = None
 
     def _asked(self, msgid: int, mission_type: int, seq: int, frame: bytes) -> None:
         """A request of mavsdk's (under the lock): a new one, or mavsdk's own repeat of the open one."""

@@ -94,9 +94,9 @@ class _Upload:
     """The latest item has been sent more than once (no round-trip sample from its answer)."""
 
 
-class UploadAssist:
-    """`outgoing(data)` for mavsdk's frames, `incoming(frame)` (False: answered here) for the vehicle's,
-    `tick()` now and then; `send` puts frames on the link. Thread-safe."""
+class Assist:
+    """What both transfer assists share: `outgoing(data)` reads mavsdk's frames and hands each
+    mission-protocol one to `_outgoing` under the lock; `send` puts frames on the link."""
 
     def __init__(
         self,
@@ -108,8 +108,27 @@ class UploadAssist:
         self._send = send
         self._clock = clock
         self._lock = threading.Lock()
-        self._upload: _Upload | None = None
         self.round_trip = round_trip or RoundTrip()
+
+    def outgoing(self, data: bytes) -> None:
+        """mavsdk's frames, before they are sent."""
+        for frame in frames(data):
+            heard = read(frame)
+            if heard is not None:
+                with self._lock:
+                    self._outgoing(heard, frame)
+
+    def _outgoing(self, heard: Heard, frame: bytes) -> None:
+        raise NotImplementedError
+
+
+class UploadAssist(Assist):
+    """`outgoing(data)` for mavsdk's frames, `incoming(frame)` (False: answered here) for the vehicle's,
+    `tick()` now and then; `send` puts frames on the link. Thread-safe."""
+
+    def __init__(self, send: Callable[[bytes], None], **options: object) -> None:
+        super().__init__(send, **options)
+        self._upload: _Upload | None = None
         self.resend_items = False
         """Send the latest item again unasked when the next request is overdue (ArduPilot only)."""
         self.answered = 0
@@ -117,19 +136,13 @@ class UploadAssist:
         self.resent = 0
         """Items sent again unasked."""
 
-    def outgoing(self, data: bytes) -> None:
-        """mavsdk's frames, before they are sent."""
-        for frame in frames(data):
-            heard = read(frame)
-            if heard is None:
-                continue
-            with self._lock:
-                if heard.msgid == COUNT:
-                    self._upload = _Upload(heard.mission_type, heard.seq, frame, self._clock())
-                elif heard.msgid in (ACK, REQUEST_LIST):
-                    self._upload = None
-                elif heard.msgid == ITEM_INT:
-                    self._keep(heard, frame)
+    def _outgoing(self, heard: Heard, frame: bytes) -> None:
+        if heard.msgid == COUNT:
+            self._upload = _Upload(heard.mission_type, heard.seq, frame, self._clock())
+        elif heard.msgid in (ACK, REQUEST_LIST):
+            self._upload = None
+        elif heard.msgid == ITEM_INT:
+            self._keep(heard, frame)
 
     def _keep(self, heard: Heard, frame: bytes) -> None:
         """An item frame of the running upload (under the lock)."""
