@@ -52,7 +52,7 @@ class Shaping:
 
     def lines(self) -> list[str]:
         """One line on the shaping and the flown clearance, one per leg the geometry left short."""
-        flown = "-" if self.flown_clearance_m is None else f"{self.flown_clearance_m:.2f} m"
+        flown = clearance_text(self.flown_clearance_m, 2)
         radius = self.flight.get("turn_radius_m", self.flight.get("acceptance_radius_m"))
         kind = f"{self.vehicle['vehicle_type']} {self.flight.get('kind', '-')}"
         model = f"{kind} {radius:g} m" if radius else "-"
@@ -60,9 +60,17 @@ class Shaping:
         shorts = [f"short leg {g['index']}: {g['length_m']:.2f} m, {g['reason']}" for g in self.short_legs]
         return [
             f"shaped from {self.planner_waypoints} planner waypoints: optimum {self.optimal_length_m:.1f} m, "
-            f"shortest leg {shortest} (min {self.min_leg_m:g} m); flown clearance {flown} ({model})",
+            f"shortest leg {shortest} (min {self.min_leg_m:g} m); flown {flown} ({model})",
             *shorts,
         ]
+
+
+NOTHING_TO_CLEAR = "clearance: no zone or fence to keep clear of"
+
+
+def clearance_text(clearance_m: float | None, digits: int) -> str:
+    """"clearance 4.20 m", or what a route with no zone and no fence has instead of a number."""
+    return NOTHING_TO_CLEAR if clearance_m is None else f"clearance {clearance_m:.{digits}f} m"
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,9 +154,8 @@ class RouteSummary:
         }  # fmt: skip
 
     def lines(self) -> list[str]:
-        """The plan, then clearance, items and the transfer (clearance `inf` without zones), then the
-        shaping."""
-        clearance = "inf" if self.clearance_m is None else f"{self.clearance_m:.2f}"
+        """The plan, then clearance, items and the transfer, then the shaping."""
+        clearance = clearance_text(self.clearance_m, 2)
         return [*self._plan_lines(clearance), *(self.shaping.lines() if self.shaping else [])]
 
     def _plan_lines(self, clearance: str) -> list[str]:
@@ -159,7 +166,7 @@ class RouteSummary:
             f"{self.obstacles_used} of {self.obstacles_total} obstacles used, rho "
             f"{'-' if self.rho is None else format(self.rho, 'g')}, "
             f"{self.iterations} iterations, {self.plan_ms:.1f} ms",
-            f"clearance {clearance} m{nearest} (margin {self.margin_m:g} m); "
+            f"{clearance}{nearest} (margin {self.margin_m:g} m); "
             f"{count_text(self.items, 'item')}, {transfer_text(self.uploaded, self.verified)}",
         ]
 
@@ -220,10 +227,9 @@ class DemoResult:
 
     def lines(self) -> list[str]:
         route = self.route
-        clearance = "inf" if route.clearance_m is None else f"{route.clearance_m:.1f}"
         return [
             f"route: {route.length_m:.1f} m, {len(route.waypoints)} waypoints, "
-            f"clearance {clearance} m (margin {route.margin_m:g} m)",
+            f"{clearance_text(route.clearance_m, 1)} (margin {route.margin_m:g} m)",
             *(route.shaping.lines() if route.shaping else []),
             f"planning (best of 3): IESOVG {route.plan_ms:.1f} ms vs VG {self.vg_plan_ms:.1f} ms "
             f"(same length {self.vg_length_m:.1f} m), {route.obstacles_used} of "

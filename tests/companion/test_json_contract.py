@@ -50,14 +50,16 @@ def _json(argv: list[str], capsys) -> dict:
     return strict_loads(out)
 
 
-def test_plan_without_zones_has_null_clearance_and_says_inf(tmp_path, capsys):
+def test_plan_without_zones_has_null_clearance_and_says_there_is_nothing_to_clear(tmp_path, capsys):
     scenario = tmp_path / "open.yaml"
     scenario.write_text("home: [47.397742, 8.545594, 488]\ngoal_m: [300, 100]\n")
     summary = _json(["plan", str(scenario)], capsys)
     assert summary["clearance_m"] is None
     assert summary["length_m"] == pytest.approx(316.228, abs=1e-3)
     assert main(["plan", str(scenario)]) == 0
-    assert "clearance inf m (margin 5 m)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "clearance: no zone or fence to keep clear of (margin 5 m)" in out
+    assert "inf" not in out
 
 
 @pytest.mark.e2e
@@ -125,7 +127,7 @@ def test_results_never_carry_infinity():
         rho=None, iterations=1, optimal=True,
     )  # fmt: skip
     assert strict_loads(json.dumps(summary.to_json(), allow_nan=False))["clearance_m"] is None
-    assert summary.lines()[1].startswith("clearance inf m")
+    assert summary.lines()[1].startswith("clearance: no zone or fence to keep clear of (margin 5 m); ")
     stopped = strict_loads(json.dumps(ServiceResult().to_json(), allow_nan=False))
     assert stopped["method"] is None and stopped["rounds"] == 0 and stopped["uploaded"] is False
     assert ServiceResult().lines() == ["stopped: 0 rounds, 0 repairs, 0 uploads, 0 errors"]
