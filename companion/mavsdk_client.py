@@ -28,6 +28,7 @@ from mavsdk.asyncio.plugins.mission_raw import MissionRawAsync
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRawError, MissionRawResult
 
 from companion import console
+from companion.download_pacing import DownloadPacing
 from companion.errors import (
     ConnectionTimeout,
     LinkOpenFailed,
@@ -46,8 +47,6 @@ from companion.raw_bridge import RAW_URL, RawBridge
 from companion.transfer import (
     DOWNLOAD_ITEMS,
     MAVSDK_ASSISTED_RETRY_S,
-    MAVSDK_DOWNLOAD_RETRY_MAX_S,
-    MAVSDK_DOWNLOAD_RETRY_S,
     MAVSDK_RETRY_S,
     NAMES,
     wait_bound_s,
@@ -80,10 +79,6 @@ def _call_name(verb: str, mission_type: MissionType) -> str:
     return f"{verb}_{NAMES[MissionType(mission_type)].replace(' ', '_')}"
 
 
-SILENCE_POLL_S = 0.1
-"""How often a download behind `raw://` looks at how long the vehicle has been silent."""
-
-
 class MavsdkUploader:
     """mavsdk 4 (`mavsdk.asyncio`) as companion computer: connect, find the autopilot, move MissionRaw lists.
 
@@ -108,7 +103,7 @@ class MavsdkUploader:
         self._watch: MissionWatch | None = None
         self.timeout_s = timeout_s
         self._bridge = bridge
-        self._download_retry_s = MAVSDK_DOWNLOAD_RETRY_S
+        self._pacing = DownloadPacing(bridge.downloads if bridge is not None else None, timeout_s)
         self._progress = progress
         self._mavsdk: Mavsdk | None = None
         self._system: System | None = None
@@ -366,44 +361,23 @@ class MavsdkUploader:
         }[mission_type]
         call = _call_name("download", mission_type)
         bound_s = wait_bound_s(self.timeout_s, DOWNLOAD_ITEMS) if bound_s is None else bound_s
-        assisted = self._bridge is not None  # the download assist re-asks, paced by the round trip
-        self._retry_every(MAVSDK_ASSISTED_RETRY_S if assisted else self._download_retry_s)
-        fetching = self._bounded(bound_s, fetch())
-        if assisted:
-            fetching = self._unless_silent(fetching)
+        self._retry_every(self._pacing.step_s)
         try:
-            items = [from_mavsdk(item) for item in await fetching]
+            items = [
+                from_mavsdk(item)
+                for item in await self._pacing.unless_silent(self._bounded(bound_s, fetch()))
+            ]
         except MissionRawError as exc:
             if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
                 error = classify(call, exc)
                 if isinstance(error, TransferLost):
-                    self._pace_downloads(lost=True)
+                    self._pacing.ended(lost=True)
                 raise error from exc
             items = []
         except TimeoutError as exc:
             await self._cancel(self.mission_raw.cancel_mission_download)
-            self._pace_downloads(lost=True)
-            silent = assisted and self._bridge.downloads.silent_s() > self.timeout_s
-            raise TransferLost(call, f"no answer within {self.timeout_s if silent else bound_s:g} s") from exc
-        self._pace_downloads(lost=False)
+            self._pacing.ended(lost=True)
+            waited_s = self.timeout_s if self._pacing.silent() else bound_s
+            raise TransferLost(call, f"no answer within {waited_s:g} s") from exc
+        self._pacing.ended(lost=False)
         return items
-
-    async def _unless_silent(self, call: Awaitable[T]) -> T:
-        """`call`, ended by TimeoutError once the download assist has seen its open request go unanswered
-        for `timeout_s` (`--timeout` bounds each wait; mavsdk's own give-up behind `raw://` is longer)."""
-        task = asyncio.ensure_future(call)
-        try:
-            while True:
-                done, _ = await asyncio.wait([task], timeout=SILENCE_POLL_S)
-                if done:
-                    return task.result()
-                if self._bridge.downloads.silent_s() > self.timeout_s:
-                    raise TimeoutError
-        finally:
-            task.cancel()
-
-    def _pace_downloads(self, *, lost: bool) -> None:
-        """mavsdk's re-request interval for the next download: doubled (up to the maximum) after a lost
-        one, so that a slow round trip stops drawing stale re-requests; the default after an answered one."""
-        slower = min(MAVSDK_DOWNLOAD_RETRY_MAX_S, 2.0 * self._download_retry_s)
-        self._download_retry_s = slower if lost else MAVSDK_DOWNLOAD_RETRY_S

@@ -69,7 +69,7 @@ NOTHING_TO_CLEAR = "clearance: no zone or fence to keep clear of"
 
 
 def clearance_text(clearance_m: float | None, digits: int) -> str:
-    """"clearance 4.20 m", or what a route with no zone and no fence has instead of a number."""
+    """ "clearance 4.20 m", or what a route with no zone and no fence has instead of a number."""
     return NOTHING_TO_CLEAR if clearance_m is None else f"clearance {clearance_m:.{digits}f} m"
 
 
