@@ -30,12 +30,15 @@ import numpy as np
 from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
 from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
-from planner.visibility import RING_GROWTH, Active
+from planner.visibility import RING_GROWTH, Active, Shadows, in_shadows
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
 ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
-BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
+BARRIERS_AFTER = 8
+# tangents above which a state's are checked against the shadows of nearby obstacles before they are
+# queued; fewer are left to the clearance test, which a state takes in order and seldom takes all of
+SHADOWS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -247,6 +250,7 @@ def shortest_arc_path(
     first_hi = np.full(2 * n + 1, np.nan)
     queues: list[_Queue] = []
     chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    shadows: dict[int, Shadows] = {}  # per node, kept for every state on its arc
     heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
     tol = active.tol
@@ -375,12 +379,15 @@ def shortest_arc_path(
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(cu)
         chunk_order, chunk_dist = chunks[node]
-        own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-        ends = target_pos[ids]
-        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
-        k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
-        if not len(ids):
-            return
+        if len(ids) > SHADOWS_AFTER:
+            if node not in shadows:
+                own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
+                shadows[node] = active.shadows(cu, own, chunk_order)
+            ends = target_pos[ids]
+            seen = ~in_shadows(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
+            k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
+            if not len(ids):
+                return
         keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
         queues.append(
