@@ -147,12 +147,11 @@ class ArcMap:
         legs = shapely.linestrings(np.stack([pts[0::2], pts[1::2]], axis=1))
         reach = r * (1.0 - REL)
         ent = [scene.tree.query(legs, predicate="dwithin", distance=reach)[1]]
-        arcs = [shapely.LineString(_chords(t, r)) for t in path.turns if abs(t.sweep) > 0.0]
-        if arcs:
-            near = scene.tree.query(
-                np.asarray(arcs, dtype=object), predicate="dwithin", distance=r * (1.0 + SAG)
-            )
-            ent.append(near[1])
+        chords = [_chords(t, r) for t in path.turns if abs(t.sweep) > 0.0]
+        if chords:
+            owner = np.repeat(np.arange(len(chords)), [len(c) for c in chords])
+            arcs = shapely.linestrings(np.concatenate(chords), indices=owner)
+            ent.append(scene.tree.query(arcs, predicate="dwithin", distance=r * (1.0 + SAG))[1])
         return np.unique(np.concatenate(ent))
 
 
