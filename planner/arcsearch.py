@@ -15,7 +15,9 @@ state of its own, which leaves only before the next earlier arrival that is no d
 The clearance test of a tangent: its distance to every active edge is at least the margin (less the
 tolerance), and it crosses no seal. A tangent whose corner-to-corner line is hidden by a nearby convex
 obstacle is blocked (every point of the tangent lies within the margin of that line), which the
-shadows of ``Active.shadowed`` rule out before any edge is tested.
+shadow envelope of the convex obstacles near the state's corner (``Active.envelope``, made once per
+corner) rules out before any edge is tested. Far corners are the many candidates a long search
+meets: hiding them here instead of testing their long tangents halves a 5 m search at N = 5000.
 """
 
 from __future__ import annotations
@@ -30,15 +32,16 @@ import numpy as np
 from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
 from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
-from planner.visibility import RING_GROWTH, Active, Shadows, in_shadows
+from planner.visibility import RING_GROWTH, Active, Envelope, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
 ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
-BARRIERS_AFTER = 8
-# tangents above which a state's are checked against the shadows of nearby obstacles before they are
-# queued; fewer are left to the clearance test, which a state takes in order and seldom takes all of
-SHADOWS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
+BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
+# facing corners above which a state's are checked against the shadows of nearby obstacles; fewer are
+# left to the clearance test, which a state takes in order and seldom takes all of
+SHADOWS_AFTER = 8
+CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -250,7 +253,7 @@ def shortest_arc_path(
     first_hi = np.full(2 * n + 1, np.nan)
     queues: list[_Queue] = []
     chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    shadows: dict[int, Shadows] = {}  # per node, kept for every state on its arc
+    shadows: dict[int, Envelope] = {}  # per node, kept for every state on its arc
     heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
     tol = active.tol
@@ -306,11 +309,27 @@ def shortest_arc_path(
         keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
         return np.flatnonzero(keep)
 
+    def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
+        if node not in chunks:
+            chunks[node] = active.chunks_by_distance(pos[node])
+        return chunks[node]
+
+    def hidden(node: int, corners: np.ndarray) -> np.ndarray:
+        """Which ``corners`` the convex obstacles near ``node`` hide from it (its envelope is kept)."""
+        cu = pos[node]
+        if node not in shadows:
+            own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
+            shadows[node] = active.envelope(cu, own, chunks_of(node)[0], CASTERS)
+        ends = pos[corners]
+        return in_envelope(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
+
     def candidates(state: int) -> np.ndarray:
-        """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
-        meet, and the goal."""
+        """The targets of a state: the corners its arc faces and no nearby obstacle hides, in the
+        senses whose arc the tangent can meet, and the goal."""
         node = st_node[state]
         near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
+        if len(near) > SHADOWS_AFTER:
+            near = near[~hidden(node, near)]
         if len(near) <= ARRIVING_AFTER:
             return np.concatenate([near, near + n, [2 * n]])
         plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
@@ -376,18 +395,7 @@ def shortest_arc_path(
             return
         k = j[keep]  # local to sel
         ids, arrive, cost = sel[k], arrive[keep], cost[keep]
-        if node not in chunks:
-            chunks[node] = active.chunks_by_distance(cu)
-        chunk_order, chunk_dist = chunks[node]
-        if len(ids) > SHADOWS_AFTER:
-            if node not in shadows:
-                own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-                shadows[node] = active.shadows(cu, own, chunk_order)
-            ends = target_pos[ids]
-            seen = ~in_shadows(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
-            k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
-            if not len(ids):
-                return
+        chunk_order, chunk_dist = chunks_of(node)
         keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
         queues.append(

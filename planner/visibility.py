@@ -170,35 +170,6 @@ def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.nd
 
 
 @dataclass(frozen=True, slots=True)
-class Shadows:
-    """The convex obstacles near one point as its shadows: per obstacle the vectors to the vertices at
-    the two ends of its angular extent (``left``, ``right``) and their lengths, and the distance
-    beyond which an end in that extent is hidden (``far``)."""
-
-    left: np.ndarray  # (K, 2)
-    right: np.ndarray  # (K, 2)
-    far: np.ndarray  # (K,)
-    left_len: np.ndarray  # (K,)
-    right_len: np.ndarray  # (K,)
-
-
-def in_shadows(shadows: Shadows, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """True for each end that one of the ``shadows`` cast round ``a`` hides (``dist``: its distance)."""
-    left, right = shadows.left, shadows.right
-    if not len(shadows.far) or not len(ends):
-        return np.zeros(len(ends), dtype=bool)
-    rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
-    slack = SHADOW_EPS * dist[:, None]
-    past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
-    before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
-    return (
-        (past_left > slack * shadows.left_len)
-        & (before_right > slack * shadows.right_len)
-        & (dist[:, None] > shadows.far)
-    ).any(axis=1)
-
-
-@dataclass(frozen=True, slots=True)
 class Active:
     """The part of a scene one search uses: a subset of the blocked regions plus the fence region."""
 
@@ -232,16 +203,12 @@ class Active:
         its interior, which lies within the distance of its farthest vertex; an end beyond that, in
         that angular range, is hidden. ``own`` is the entity ``a`` lies on (-1 for none).
         """
-        return in_shadows(self.shadows(a, own, chunk_order), a, ends, dist)
-
-    def shadows(self, a: np.ndarray, own: int, chunk_order: np.ndarray) -> Shadows:
-        """The shadows that ``shadowed`` tests against, which depend on ``a`` only: kept, they serve
-        every later test from the same point."""
         scene = self.scene
         near = np.unique(self.chunk_entity[chunk_order[:SHADOW_CHUNKS]])
         near = near[scene.convex[near] & (near != own)]
-        if not len(near):
-            return Shadows(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
+        hidden = np.zeros(len(ends), dtype=bool)
+        if not len(near) or not len(ends):
+            return hidden
         start, stop = scene.entity_start[near], scene.entity_stop[near]
         count = stop - start
         verts = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
@@ -258,7 +225,16 @@ class Active:
         far = np.maximum.reduceat(reach, first) + self.tol
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
         far[np.minimum.reduceat(reach, first) <= self.tol] = np.inf
-        return Shadows(left, right, far, np.hypot(left[:, 0], left[:, 1]), np.hypot(right[:, 0], right[:, 1]))
+        rx, ry = ends[:, 0] - a[0], ends[:, 1] - a[1]
+        slack = SHADOW_EPS * dist[:, None]
+        past_left = np.multiply.outer(ry, left[:, 0]) - np.multiply.outer(rx, left[:, 1])
+        before_right = np.multiply.outer(rx, right[:, 1]) - np.multiply.outer(ry, right[:, 0])
+        hidden = (
+            (past_left > slack * np.hypot(left[:, 0], left[:, 1]))
+            & (before_right > slack * np.hypot(right[:, 0], right[:, 1]))
+            & (dist[:, None] > far)
+        ).any(axis=1)
+        return hidden
 
     def envelope(self, a: np.ndarray, own: int, chunk_order: np.ndarray, chunks: int) -> Envelope:
         """The shadow envelope at ``a`` of the convex obstacles among the ``chunks`` chunks nearest it
