@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -41,6 +42,8 @@ BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (p
 # facing corners above which a state's are checked against the shadows of nearby obstacles; fewer are
 # left to the clearance test, which a state takes in order and seldom takes all of
 SHADOWS_AFTER = 8
+FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
+ONE_STAGE = 64  # chunks in reach up to which a batch meets them all in one stage (rings would cost more)
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
@@ -119,7 +122,7 @@ def clear(
     reach_each = np.hypot(*(ends - centre).T) + 2.0 * radius + tol
     stop = int(np.searchsorted(chunk_dist, float(np.max(reach_each, initial=0.0)), side="right"))
     begin = 0
-    ring = active.scene.chunk_scale + 2.0 * radius
+    ring = active.scene.chunk_scale + 2.0 * radius if stop > ONE_STAGE else np.inf
     todo = np.flatnonzero(status == CLEAR)
     while begin < stop and len(todo):
         end = min(stop, int(np.searchsorted(chunk_dist, ring, side="right")))
@@ -296,18 +299,20 @@ def shortest_arc_path(
 
     def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
         """Corners whose tangent from this arc can leave within progress [a, hi]: the normal towards a
-        target's centre turns by at most asin(2r / distance) to become the tangent's normal."""
+        target's centre turns by at most asin(2r / distance) to become the tangent's normal.
+
+        That normal, s * left(d) for d the centre-to-centre vector, lies within w + asin(2r / |d|) of
+        the normal at the middle of [a, hi], w being half its width; the cosine of that angle times
+        |d| is cos(w) sqrt(|d|^2 - 4r^2) - 2r sin(w), so the test needs no angles per corner (and
+        keeps a corner FACING_SLACK radians beyond, as well as every corner within 2r).
+        """
         dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
-        dist = np.hypot(dx, dy)
-        theta = np.arctan2(s * dx, -s * dy)  # the direction of s * left(centre - centre)
-        if s > 0:
-            p = (theta_in[node] - theta + np.pi) % (2.0 * np.pi) - np.pi
-        else:
-            p = (theta - theta_out[node] + np.pi) % (2.0 * np.pi) - np.pi
-        slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(dist, 1e-300))) + 1e-6
-        lo, top = a - slack, hi + slack
-        keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
-        return np.flatnonzero(keep)
+        half = (hi - a) / 2.0
+        mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
+        along = s * (dx * math.sin(mid) - dy * math.cos(mid))  # s * left(d) . the middle normal
+        root = np.sqrt(np.maximum(dx * dx + dy * dy - 4.0 * radius * radius, 0.0))
+        least = math.cos(half) * root - 2.0 * radius * math.sin(half) - FACING_SLACK * (root + 2.0 * radius)
+        return np.flatnonzero((along >= least) | (root == 0.0))
 
     def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
         if node not in chunks:
