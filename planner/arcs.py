@@ -255,21 +255,18 @@ def arc_parts(
 
 
 def build_seals(scene_vertex: np.ndarray, nxt: np.ndarray, next_id: np.ndarray, vertex_entity: np.ndarray,
-                convex: np.ndarray, reach: float, tol: float) -> Seals:  # fmt: skip
-    """Seals between the edges (vertex[k] -> nxt[k]) that lie exactly ``reach`` apart.
+                convex: np.ndarray, reach: float, tol: float,
+                pairs: tuple[np.ndarray, np.ndarray]) -> Seals:  # fmt: skip
+    """Seals between the edges (vertex[k] -> nxt[k]) that lie exactly ``reach`` apart, among the edge
+    ``pairs`` (i, j) given: a superset of those within ``reach`` + 2 ``tol`` (``edge_pairs``).
 
     Every point of such a seal is within reach / 2 of one of its edges, so it only ever blocks the one
     point where the two grown edges touch. Edges closer than ``reach - 4 tol`` need none: the clearance
     test itself closes the gap; nor do two edges of one convex entity (free space never lies between).
     """
     none = Seals(np.zeros((0, 2, 2)), np.zeros((0, 2), dtype=np.intp))
-    if len(scene_vertex) < 2:
-        return none
-    lo = np.minimum(scene_vertex, nxt)
-    hi = np.maximum(scene_vertex, nxt)
+    i, j = pairs
     grow = reach + 2.0 * tol
-    boxes = shapely.box(lo[:, 0] - grow, lo[:, 1] - grow, hi[:, 0] + grow, hi[:, 1] + grow)
-    i, j = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1])).query(boxes)
     ei, ej = vertex_entity[i], vertex_entity[j]
     keep = (i < j) & (next_id[i] != j) & (next_id[j] != i) & ~((ei == ej) & convex[ei])
     i, j = i[keep], j[keep]
@@ -282,6 +279,24 @@ def build_seals(scene_vertex: np.ndarray, nxt: np.ndarray, next_id: np.ndarray, 
     lines = shapely.shortest_line(edges[: len(i)], edges[len(i) :])
     coords = shapely.get_coordinates(lines).reshape(-1, 2, 2)
     return Seals(coords, np.column_stack([vertex_entity[i], vertex_entity[j]]).astype(np.intp))
+
+
+def edge_pairs(
+    box_pairs: tuple[np.ndarray, np.ndarray], run_start: np.ndarray, run_stop: np.ndarray,
+    lo: np.ndarray, hi: np.ndarray, grow: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The edge pairs (i, j), i < j, whose boxes (corners ``lo``, ``hi`` per edge) come within ``grow``
+    of each other in both axes, from the pairs (a, b), a <= b, of runs of consecutive edges
+    (run_start[a] to run_stop[a]) whose boxes do: one box per run to index instead of one per edge."""
+    a, b = box_pairs
+    na, nb = run_stop[a] - run_start[a], run_stop[b] - run_start[b]
+    size = na * nb
+    pair = np.repeat(np.arange(len(a)), size)
+    local = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+    i = run_start[a][pair] + local // nb[pair]
+    j = run_start[b][pair] + local % nb[pair]
+    near = (i < j) & (lo[j] <= hi[i] + grow).all(axis=1) & (lo[i] <= hi[j] + grow).all(axis=1)
+    return i[near], j[near]
 
 
 def circumscribe(

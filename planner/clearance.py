@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from planner.arcs import ArcParts, arc_parts, build_seals, circumscribe, corner_frame, free_arc
+from planner.arcs import ArcParts, arc_parts, build_seals, circumscribe, corner_frame, edge_pairs, free_arc
 from planner.arcsearch import ArcPath, Turn
 from planner.merge import merge
 from planner.visibility import Scene, build_scene
@@ -36,17 +36,20 @@ class ArcMap:
         self.region_members = blocked.region_members
         self.scene: Scene = build_scene(blocked)
         scene = self.scene
+        self._chunk_tree = shapely.STRtree(shapely.box(*scene.chunk_box.T)) if len(scene.chunk_box) else None
+        near = self._near_chunks(2.0 * margin + 2.0 * tol)
+        lo, hi = np.minimum(scene.vertex, scene.next), np.maximum(scene.vertex, scene.next)
         self.seals = build_seals(
-            scene.vertex, scene.next, scene.next_id, scene.vertex_entity, scene.convex, 2.0 * margin, tol
-        )
+            scene.vertex, scene.next, scene.next_id, scene.vertex_entity, scene.convex, 2.0 * margin, tol,
+            edge_pairs(near, scene.chunk_start, scene.chunk_stop, lo, hi, 2.0 * margin + 2.0 * tol),
+        )  # fmt: skip
         self.seal_lines = (
             shapely.linestrings(self.seals.segments) if len(self.seals.segments) else np.zeros(0, object)
         )
         self.seal_tree = shapely.STRtree(self.seal_lines)
-        self._chunk_tree = shapely.STRtree(shapely.box(*scene.chunk_box.T)) if len(scene.chunk_box) else None
         self._parts: dict[int, ArcParts] = {}
         self._theta_in, self._phi = self._frames()
-        self._alone = self._alone_corners()
+        self._alone = self._alone_corners(near)
 
     def intervals(self, entity_mask: np.ndarray) -> Callable[[int], np.ndarray]:
         """The free parts of each corner's arc (sense +1 progress) among the entities in ``entity_mask``."""
@@ -101,25 +104,48 @@ class ArcMap:
         n_in, _, phi = corner_frame(scene.vertex, scene.prev, scene.next)
         return np.arctan2(n_in[:, 1], n_in[:, 0]), phi
 
-    def _alone_corners(self) -> np.ndarray:
+    def _near_chunks(self, reach: float) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs (a, b), a <= b, of chunks whose boxes come within ``reach`` of each other in both
+        axes (a chunk with itself included)."""
+        if self._chunk_tree is None:
+            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+        box = self.scene.chunk_box
+        pad = reach * (1.0 + 1e-6) + 1e-9
+        a, b = self._chunk_tree.query(
+            shapely.box(box[:, 0] - pad, box[:, 1] - pad, box[:, 2] + pad, box[:, 3] + pad)
+        )
+        keep = a <= b
+        return a[keep], b[keep]
+
+    def _alone_corners(self, near: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         """Per scene vertex, True for a corner of a convex obstacle with no other obstacle's edge within
-        twice the margin and no seal within the margin: its arc is free whatever the search keeps."""
+        twice the margin and no seal within the margin: its arc is free whatever the search keeps.
+
+        ``near`` are the pairs of chunks within that reach of each other (``_near_chunks``): a corner's
+        chunk is one of them, so the chunks that may crowd it are the others of its pairs."""
         scene, r, tol = self.scene, self.margin, self.tol
         alone = np.zeros(len(scene.vertex), dtype=bool)
         nodes = scene.nodes
         if not len(nodes) or self._chunk_tree is None:
             return alone
-        entity = scene.vertex_entity[nodes]
-        crowded = ~scene.convex[entity]
-        c = scene.vertex[nodes]
-        reach = 2.0 * r + tol
-        i, j = self._chunk_tree.query(_squares(c, reach))
-        foreign = (scene.chunk_entity[j] != entity[i]) & (_box_distance(scene.chunk_box[j], c[i]) <= reach)
-        crowded[i[foreign]] = True
+        crowded = ~scene.convex[scene.vertex_entity]
+        a, b = np.concatenate(near), np.concatenate(near[::-1])
+        foreign = scene.chunk_entity[a] != scene.chunk_entity[b]
+        a, b = a[foreign], b[foreign]
+        count = scene.chunk_stop[a] - scene.chunk_start[a]
+        pair = np.repeat(np.arange(len(a)), count)
+        vertex = (
+            scene.chunk_start[a][pair]
+            + np.arange(int(count.sum()))
+            - np.repeat(np.cumsum(count) - count, count)
+        )
+        close = _box_distance(scene.chunk_box[b][pair], scene.vertex[vertex]) <= 2.0 * r + tol
+        crowded[vertex[close]] = True
         if len(self.seals.segments):
-            near, _ = self.seal_tree.query(shapely.points(c), predicate="dwithin", distance=r + tol)
-            crowded[near] = True
-        alone[nodes] = ~crowded
+            c = scene.vertex[nodes]
+            hit, _ = self.seal_tree.query(shapely.points(c), predicate="dwithin", distance=r + tol)
+            crowded[nodes[hit]] = True
+        alone[nodes] = ~crowded[nodes]
         return alone
 
     def _chunks_near(self, c: np.ndarray, reach: float) -> np.ndarray:
