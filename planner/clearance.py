@@ -39,9 +39,12 @@ class ArcMap:
         self._chunk_tree = shapely.STRtree(shapely.box(*scene.chunk_box.T)) if len(scene.chunk_box) else None
         near = self._near_chunks(2.0 * margin + 2.0 * tol)
         lo, hi = np.minimum(scene.vertex, scene.next), np.maximum(scene.vertex, scene.next)
+        owner = scene.chunk_entity[near[0]]
+        apart = (owner != scene.chunk_entity[near[1]]) | ~scene.convex[owner]  # no seal inside a convex one
         self.seals = build_seals(
             scene.vertex, scene.next, scene.next_id, scene.vertex_entity, scene.convex, 2.0 * margin, tol,
-            edge_pairs(near, scene.chunk_start, scene.chunk_stop, lo, hi, 2.0 * margin + 2.0 * tol),
+            edge_pairs((near[0][apart], near[1][apart]), scene.chunk_start, scene.chunk_stop, lo, hi,
+                       2.0 * margin + 2.0 * tol),
         )  # fmt: skip
         self.seal_lines = (
             shapely.linestrings(self.seals.segments) if len(self.seals.segments) else np.zeros(0, object)
