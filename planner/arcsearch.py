@@ -35,7 +35,7 @@ from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
 from planner.visibility import RING_GROWTH, Active, Envelope, in_envelope
 
-FIRST_BATCH = 8
+FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
 ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
 BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
