@@ -16,8 +16,9 @@ The clearance test of a tangent: its distance to every active edge is at least t
 tolerance), and it crosses no seal. A tangent whose corner-to-corner line is hidden by a nearby convex
 obstacle is blocked (every point of the tangent lies within the margin of that line), which the
 shadow envelope of the convex obstacles near the state's corner (``Active.envelope``, made once per
-corner) rules out before any edge is tested. Far corners are the many candidates a long search
-meets: hiding them here instead of testing their long tangents halves a 5 m search at N = 5000.
+corner) rules out before any edge is tested: on a large map, where a state faces thousands of corners,
+before their tangents are computed (which spares most of that arithmetic); on a small one after the
+tangents' own tests, which leave a few.
 """
 
 from __future__ import annotations
@@ -39,9 +40,10 @@ FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs littl
 MAX_BATCH = 64
 ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
 BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
-# facing corners above which a state's are checked against the shadows of nearby obstacles; fewer are
+# a state's tangents above which they are checked against the shadows of nearby obstacles; fewer are
 # left to the clearance test, which a state takes in order and seldom takes all of
 SHADOWS_AFTER = 8
+EARLY_SHADOWS = 256  # facing corners above which the shadows come before the tangents
 FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
 ONE_STAGE = 64  # chunks in reach up to which a batch meets them all in one stage (rings would cost more)
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
@@ -328,17 +330,19 @@ def shortest_arc_path(
         ends = pos[corners]
         return in_envelope(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
 
-    def candidates(state: int) -> np.ndarray:
-        """The targets of a state: the corners its arc faces and no nearby obstacle hides, in the
-        senses whose arc the tangent can meet, and the goal."""
+    def candidates(state: int) -> tuple[np.ndarray, bool]:
+        """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
+        meet, and the goal; and whether they met the shadows already (many corners do here, where it
+        spares their tangents; a few after the tangents' own tests, which leave fewer)."""
         node = st_node[state]
         near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
-        if len(near) > SHADOWS_AFTER:
+        early = len(near) > EARLY_SHADOWS
+        if early:
             near = near[~hidden(node, near)]
         if len(near) <= ARRIVING_AFTER:
-            return np.concatenate([near, near + n, [2 * n]])
+            return np.concatenate([near, near + n, [2 * n]]), early
         plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
-        return np.concatenate([near[plus], near[minus] + n, [2 * n]])
+        return np.concatenate([near[plus], near[minus] + n, [2 * n]]), early
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
@@ -360,7 +364,7 @@ def shortest_arc_path(
 
     def expand(state: int) -> None:
         """Queue the tangents leaving a state, in key order."""
-        sel = candidates(state)
+        sel, early = candidates(state)
         if not len(sel):
             return
         node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
@@ -400,6 +404,11 @@ def shortest_arc_path(
             return
         k = j[keep]  # local to sel
         ids, arrive, cost = sel[k], arrive[keep], cost[keep]
+        if not early and len(ids) > SHADOWS_AFTER:
+            seen = ~hidden(node, target[ids])
+            k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
+            if not len(ids):
+                return
         chunk_order, chunk_dist = chunks_of(node)
         keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
