@@ -77,11 +77,12 @@ class _Queue:
     __slots__ = ("arrive", "batch", "bounded", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense",
                  "state", "status", "target", "tu", "tv")  # fmt: skip
 
-    def __init__(self, order: np.ndarray, **arrays: np.ndarray) -> None:
+    def __init__(self, state: int, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
-            setattr(self, name, values[order] if name not in ("chunk_order", "chunk_dist") else values)
-        self.status = np.full(len(order), UNKNOWN, dtype=np.int8)
-        self.bounded = np.full(len(order), np.nan)
+            setattr(self, name, values)
+        self.state = state
+        self.status = np.full(len(self.keys), UNKNOWN, dtype=np.int8)
+        self.bounded = np.full(len(self.keys), np.nan)
         self.batch = FIRST_BATCH
 
 
@@ -235,6 +236,7 @@ def shortest_arc_path(
     # candidate targets: every corner in both senses, then the goal
     target = np.concatenate([np.arange(n), np.arange(n), [g_id]])
     sense = np.concatenate([np.ones(n), -np.ones(n), [0.0]])
+    sense8 = sense.astype(np.int8)
     target_pos = pos[target]
     target_r = sense * radius
     tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
@@ -412,23 +414,14 @@ def shortest_arc_path(
         chunk_order, chunk_dist = chunks_of(node)
         keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
-        queues.append(
-            _Queue(
-                order,
-                keys=keys,
-                target=target[ids],
-                sense=sense[ids].astype(np.int8),
-                arrive=arrive,
-                leave=leave_at[k],
-                cost=cost,
-                tu=tu[k],
-                tv=tv[k],
-                chunk_order=chunk_order,
-                chunk_dist=chunk_dist,
-            )
-        )
-        queues[-1].state = state
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
+        ids, k = ids[order], k[order]  # the queue in key order
+        queue = _Queue(
+            state, keys=keys[order], target=target[ids], sense=sense8[ids], arrive=arrive[order],
+            leave=leave_at[k], cost=cost[order], tu=tu[k], tv=tv[k], chunk_order=chunk_order,
+            chunk_dist=chunk_dist,
+        )  # fmt: skip
+        queues.append(queue)
+        heapq.heappush(heap, (float(queue.keys[0]), next(counter), len(queues) - 1, 0))
 
     def key_of(queue: _Queue, k: int) -> float:
         """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
@@ -451,7 +444,7 @@ def shortest_arc_path(
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
             idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
-            idx = np.union1d(idx[queue.status[idx] == UNKNOWN], [k])
+            idx = idx[queue.status[idx] == UNKNOWN]  # k among them: its status is unknown
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             node = st_node[state]
 
