@@ -15,13 +15,17 @@ state of its own, which leaves only before the next earlier arrival that is no d
 The clearance test of a tangent: its distance to every active edge is at least the margin (less the
 tolerance), and it crosses no seal. A tangent whose corner-to-corner line is hidden by a nearby convex
 obstacle is blocked (every point of the tangent lies within the margin of that line), which the
-shadows of ``Active.shadowed`` rule out before any edge is tested.
+shadow envelope of the convex obstacles near the state's corner (``Active.envelope``, made once per
+corner) rules out before any edge is tested: on a large map, where a state faces thousands of corners,
+before their tangents are computed (which spares most of that arithmetic); on a small one after the
+tangents' own tests, which leave a few.
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,12 +34,19 @@ import numpy as np
 from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
 from planner.barriers import goal_barriers
 from planner.memo import MemoView, answer
-from planner.visibility import RING_GROWTH, Active
+from planner.visibility import RING_GROWTH, Active, Envelope, in_envelope
 
-FIRST_BATCH = 8
+FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
 ARRIVING_AFTER = 64  # facing corners beyond which their senses are sorted out before the tangents
 BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (planner.barriers)
+# a state's tangents above which they are checked against the shadows of nearby obstacles; fewer are
+# left to the clearance test, which a state takes in order and seldom takes all of
+SHADOWS_AFTER = 8
+EARLY_SHADOWS = 256  # facing corners above which the shadows come before the tangents
+FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
+ONE_STAGE = 64  # chunks in reach up to which a batch meets them all in one stage (rings would cost more)
+CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -66,11 +77,12 @@ class _Queue:
     __slots__ = ("arrive", "batch", "bounded", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense",
                  "state", "status", "target", "tu", "tv")  # fmt: skip
 
-    def __init__(self, order: np.ndarray, **arrays: np.ndarray) -> None:
+    def __init__(self, state: int, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
-            setattr(self, name, values[order] if name not in ("chunk_order", "chunk_dist") else values)
-        self.status = np.full(len(order), UNKNOWN, dtype=np.int8)
-        self.bounded = np.full(len(order), np.nan)
+            setattr(self, name, values)
+        self.state = state
+        self.status = np.full(len(self.keys), UNKNOWN, dtype=np.int8)
+        self.bounded = np.full(len(self.keys), np.nan)
         self.batch = FIRST_BATCH
 
 
@@ -113,7 +125,7 @@ def clear(
     reach_each = np.hypot(*(ends - centre).T) + 2.0 * radius + tol
     stop = int(np.searchsorted(chunk_dist, float(np.max(reach_each, initial=0.0)), side="right"))
     begin = 0
-    ring = active.scene.chunk_scale + 2.0 * radius
+    ring = active.scene.chunk_scale + 2.0 * radius if stop > ONE_STAGE else np.inf
     todo = np.flatnonzero(status == CLEAR)
     while begin < stop and len(todo):
         end = min(stop, int(np.searchsorted(chunk_dist, ring, side="right")))
@@ -224,6 +236,7 @@ def shortest_arc_path(
     # candidate targets: every corner in both senses, then the goal
     target = np.concatenate([np.arange(n), np.arange(n), [g_id]])
     sense = np.concatenate([np.ones(n), -np.ones(n), [0.0]])
+    sense8 = sense.astype(np.int8)
     target_pos = pos[target]
     target_r = sense * radius
     tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
@@ -247,6 +260,7 @@ def shortest_arc_path(
     first_hi = np.full(2 * n + 1, np.nan)
     queues: list[_Queue] = []
     chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    shadows: dict[int, Envelope] = {}  # per node, kept for every state on its arc
     heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
     tol = active.tol
@@ -289,28 +303,48 @@ def shortest_arc_path(
 
     def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
         """Corners whose tangent from this arc can leave within progress [a, hi]: the normal towards a
-        target's centre turns by at most asin(2r / distance) to become the tangent's normal."""
-        dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
-        dist = np.hypot(dx, dy)
-        theta = np.arctan2(s * dx, -s * dy)  # the direction of s * left(centre - centre)
-        if s > 0:
-            p = (theta_in[node] - theta + np.pi) % (2.0 * np.pi) - np.pi
-        else:
-            p = (theta - theta_out[node] + np.pi) % (2.0 * np.pi) - np.pi
-        slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(dist, 1e-300))) + 1e-6
-        lo, top = a - slack, hi + slack
-        keep = ((p >= lo) & (p <= top)) | (top >= np.pi) | (lo <= -np.pi)
-        return np.flatnonzero(keep)
+        target's centre turns by at most asin(2r / distance) to become the tangent's normal.
 
-    def candidates(state: int) -> np.ndarray:
+        That normal, s * left(d) for d the centre-to-centre vector, lies within w + asin(2r / |d|) of
+        the normal at the middle of [a, hi], w being half its width; the cosine of that angle times
+        |d| is cos(w) sqrt(|d|^2 - 4r^2) - 2r sin(w), so the test needs no angles per corner (and
+        keeps a corner FACING_SLACK radians beyond, as well as every corner within 2r).
+        """
+        dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
+        half = (hi - a) / 2.0
+        mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
+        along = s * (dx * math.sin(mid) - dy * math.cos(mid))  # s * left(d) . the middle normal
+        root = np.sqrt(np.maximum(dx * dx + dy * dy - 4.0 * radius * radius, 0.0))
+        least = math.cos(half) * root - 2.0 * radius * math.sin(half) - FACING_SLACK * (root + 2.0 * radius)
+        return np.flatnonzero((along >= least) | (root == 0.0))
+
+    def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
+        if node not in chunks:
+            chunks[node] = active.chunks_by_distance(pos[node])
+        return chunks[node]
+
+    def hidden(node: int, corners: np.ndarray) -> np.ndarray:
+        """Which ``corners`` the convex obstacles near ``node`` hide from it (its envelope is kept)."""
+        cu = pos[node]
+        if node not in shadows:
+            own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
+            shadows[node] = active.envelope(cu, own, chunks_of(node)[0], CASTERS)
+        ends = pos[corners]
+        return in_envelope(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
+
+    def candidates(state: int) -> tuple[np.ndarray, bool]:
         """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
-        meet, and the goal."""
+        meet, and the goal; and whether they met the shadows already (many corners do here, where it
+        spares their tangents; a few after the tangents' own tests, which leave fewer)."""
         node = st_node[state]
         near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
+        early = len(near) > EARLY_SHADOWS
+        if early:
+            near = near[~hidden(node, near)]
         if len(near) <= ARRIVING_AFTER:
-            return np.concatenate([near, near + n, [2 * n]])
+            return np.concatenate([near, near + n, [2 * n]]), early
         plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
-        return np.concatenate([near[plus], near[minus] + n, [2 * n]])
+        return np.concatenate([near[plus], near[minus] + n, [2 * n]]), early
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
@@ -332,7 +366,7 @@ def shortest_arc_path(
 
     def expand(state: int) -> None:
         """Queue the tangents leaving a state, in key order."""
-        sel = candidates(state)
+        sel, early = candidates(state)
         if not len(sel):
             return
         node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
@@ -372,34 +406,22 @@ def shortest_arc_path(
             return
         k = j[keep]  # local to sel
         ids, arrive, cost = sel[k], arrive[keep], cost[keep]
-        if node not in chunks:
-            chunks[node] = active.chunks_by_distance(cu)
-        chunk_order, chunk_dist = chunks[node]
-        own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-        ends = target_pos[ids]
-        seen = ~active.shadowed(cu, own, chunk_order, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
-        k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
-        if not len(ids):
-            return
+        if not early and len(ids) > SHADOWS_AFTER:
+            seen = ~hidden(node, target[ids])
+            k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
+            if not len(ids):
+                return
+        chunk_order, chunk_dist = chunks_of(node)
         keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
         order = np.argsort(keys, kind="stable")
-        queues.append(
-            _Queue(
-                order,
-                keys=keys,
-                target=target[ids],
-                sense=sense[ids].astype(np.int8),
-                arrive=arrive,
-                leave=leave_at[k],
-                cost=cost,
-                tu=tu[k],
-                tv=tv[k],
-                chunk_order=chunk_order,
-                chunk_dist=chunk_dist,
-            )
-        )
-        queues[-1].state = state
-        heapq.heappush(heap, (float(keys[order[0]]), next(counter), len(queues) - 1, 0))
+        ids, k = ids[order], k[order]  # the queue in key order
+        queue = _Queue(
+            state, keys=keys[order], target=target[ids], sense=sense8[ids], arrive=arrive[order],
+            leave=leave_at[k], cost=cost[order], tu=tu[k], tv=tv[k], chunk_order=chunk_order,
+            chunk_dist=chunk_dist,
+        )  # fmt: skip
+        queues.append(queue)
+        heapq.heappush(heap, (float(queue.keys[0]), next(counter), len(queues) - 1, 0))
 
     def key_of(queue: _Queue, k: int) -> float:
         """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
@@ -422,7 +444,7 @@ def shortest_arc_path(
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
             idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
-            idx = np.union1d(idx[queue.status[idx] == UNKNOWN], [k])
+            idx = idx[queue.status[idx] == UNKNOWN]  # k among them: its status is unknown
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             node = st_node[state]
 
