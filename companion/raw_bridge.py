@@ -42,7 +42,7 @@ class RawBridge:
     def flavour(self, *, ardupilot: bool) -> None:
         """Tune the assists to the autopilot: ArduPilot takes an unasked item and serves download requests
         in any order; PX4 ends a download on a stale request."""
-        self.uploads.resend_items = ardupilot
+        self.uploads.ardupilot = ardupilot
         self.downloads.min_wait_s = MIN_WAIT_S if ardupilot else IN_ORDER_MIN_WAIT_S
 
     def attach_link(self, write: Callable[[bytes], None]) -> None:

@@ -15,13 +15,14 @@ only by its own step timeouts, i.e. by a silent vehicle (the companion lengthens
 assisting: `transfer_types.MAVSDK_ASSISTED_RETRY_S`). A request for the next item, a skip ahead and every
 other message reach mavsdk unchanged. The COUNT is sent again (as mavsdk would after its step timeout) if
 no request follows it within `COUNT_AGAIN_S`: the vehicle has not started, so a repeat only restarts it.
-With `resend_items` (ArduPilot), the latest item is also sent once more, unasked, when the vehicle has not
+With `ardupilot`, the latest item is also sent once more, unasked, when the vehicle has not
 requested the next one within the measured round trip (`companion.round_trip`): ArduPilot re-requests only
 after 1 s, takes the item if it was the one lost, and otherwise answers INVALID_SEQUENCE and goes on (its
 `handle_mission_item`), a NACK `companion.mavsdk_watch` keeps from mavsdk. The last item is never sent
 unasked: ArduPilot, done with the upload, would log an internal error for it. At 20 % loss each way this
 halves the time a lost exchange costs an ArduPilot upload.
-The state ends with the vehicle's or mavsdk's MISSION_ACK, a new COUNT or a download's request list.
+The state ends with the vehicle's or mavsdk's MISSION_ACK (except ArduPilot's INVALID_SEQUENCE, which is
+not final there: the NACK of a duplicated or unasked item), a new COUNT or a download's request list.
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ ACK = mavlink.MAVLINK_MSG_ID_MISSION_ACK
 PAYLOAD_BYTES = {ITEM_INT: 38, REQUEST: 5, REQUEST_INT: 5, REQUEST_LIST: 3, COUNT: 9, ACK: 4}
 """Full MAVLink 2 payload sizes (extensions included) of the messages read here: a sender trims trailing
 zero bytes, so each payload is padded back to this size before its fields are read."""
+INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
 COUNT_AGAIN_S = 1.0
 
 
@@ -59,6 +61,8 @@ class Heard:
     mission_type: int
     seq: int = -1
     """The item's or request's sequence number (the count for MISSION_COUNT); -1 for an ACK."""
+    result: int = -1
+    """An ACK's MAV_MISSION_RESULT; -1 for the other messages."""
 
 
 def read(frame: bytes) -> Heard | None:
@@ -76,7 +80,7 @@ def read(frame: bytes) -> Heard | None:
         return Heard(msgid, payload[4], struct.unpack_from("<H", payload, 0)[0])
     if msgid == REQUEST_LIST:
         return Heard(msgid, payload[2])
-    return Heard(msgid, payload[3])
+    return Heard(msgid, payload[3], result=payload[2])
 
 
 @dataclass
@@ -129,8 +133,10 @@ class UploadAssist(Assist):
     def __init__(self, send: Callable[[bytes], None], **options: object) -> None:
         super().__init__(send, **options)
         self._upload: _Upload | None = None
-        self.resend_items = False
-        """Send the latest item again unasked when the next request is overdue (ArduPilot only)."""
+        self.ardupilot = False
+        """The vehicle is ArduPilot: the latest item is sent again unasked when the next request is
+        overdue, and an INVALID_SEQUENCE NACK (ArduPilot's answer to an item it did not ask for, after
+        which it goes on) does not end the upload."""
         self.answered = 0
         """Repeated requests answered from the kept copies (kept from mavsdk)."""
         self.resent = 0
@@ -163,7 +169,8 @@ class UploadAssist(Assist):
             if upload is None or heard.mission_type != upload.mission_type:
                 return True
             if heard.msgid == ACK:
-                self._upload = None
+                if not (self.ardupilot and heard.result == INVALID_SEQUENCE):
+                    self._upload = None  # ArduPilot's INVALID_SEQUENCE NACK is not final (mavsdk_watch)
                 return True
             if heard.msgid not in (REQUEST, REQUEST_INT):
                 return True
@@ -180,7 +187,7 @@ class UploadAssist(Assist):
         return False
 
     def tick(self) -> None:
-        """Send the COUNT again when no request has followed it for `COUNT_AGAIN_S`; with `resend_items`,
+        """Send the COUNT again when no request has followed it for `COUNT_AGAIN_S`; with `ardupilot`,
         the latest item once more when the next request is overdue."""
         with self._lock:
             frame = self._due(self._upload) if self._upload is not None else None
@@ -196,7 +203,7 @@ class UploadAssist(Assist):
             upload.count_at = now
             return upload.count_frame
         latest = upload.next_seq - 1
-        if not self.resend_items or upload.latest_again or not 0 <= latest < upload.count - 1:
+        if not self.ardupilot or upload.latest_again or not 0 <= latest < upload.count - 1:
             return None
         if now - upload.latest_at < self.round_trip.timeout_s:
             return None

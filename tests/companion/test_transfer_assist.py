@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from pymavlink.dialects.v20 import common as mavlink2
 
 from companion.transfer_assist import COUNT_AGAIN_S, UploadAssist, read
 from tests.companion.mission_frames import FENCE, GCS, MISSION, Clock, ack, count, item, request
@@ -92,7 +93,7 @@ def test_several_frames_in_one_buffer_and_signed_frames_are_read():
 
 def test_ardupilots_latest_item_is_sent_once_more_unasked_when_the_next_request_is_overdue():
     helper, sent, clock = assist()
-    helper.resend_items = True
+    helper.ardupilot = True
     helper.outgoing(count(3))
     assert helper.incoming(request(0))
     helper.outgoing(item(0))
@@ -120,7 +121,7 @@ def test_ardupilots_latest_item_is_sent_once_more_unasked_when_the_next_request_
     assert helper.resent == 1
 
 
-def test_without_resend_items_nothing_is_sent_unasked():
+def test_without_ardupilot_nothing_is_sent_unasked():
     helper, sent, clock = assist()
     helper.outgoing(count(3))
     assert helper.incoming(request(0))
@@ -128,3 +129,21 @@ def test_without_resend_items_nothing_is_sent_unasked():
     clock.now += 10.0
     helper.tick()
     assert sent == []
+
+
+def test_ardupilots_invalid_sequence_nack_does_not_end_the_upload():
+    helper, sent, clock = assist()
+    helper.ardupilot = True
+    helper.outgoing(count(3))
+    assert helper.incoming(request(0))
+    helper.outgoing(item(0))
+    clock.now += 10.0
+    helper.tick()  # item 0 unasked; the vehicle had it: INVALID_SEQUENCE, and it goes on
+    nack = ack(result=mavlink2.MAV_MISSION_INVALID_SEQUENCE)
+    assert helper.incoming(nack)  # to mavsdk (its watch drops it)
+    assert not helper.incoming(request(0))  # still assisted: answered from the kept copy
+    assert sent == [item(0), item(0)]
+    helper.ardupilot = False
+    assert helper.incoming(nack)  # PX4: final
+    assert helper.incoming(request(0))
+    assert sent == [item(0), item(0)]
