@@ -88,6 +88,8 @@ def test_run_repairs_after_a_fence_or_mission_change(start_vehicle, autopilot):
         await asyncio.sleep(0.5)
         vehicle.call(vehicle.vehicle.set_fence, missions.fence_to_items(CHANGED.fence))
         reacted_s = await _until(lambda: _repaired(vehicle, CHANGED, autopilot), log)
+        # the round ends with its read-back: a change before that is part of this upload, not a new one
+        await _until(lambda: any(line.endswith("uploaded and verified") for line in log), log)
         # a ground station puts the old mission back: it crosses the new circle again
         vehicle.call(vehicle.vehicle.set_mission, clean_mission(autopilot))
         await asyncio.sleep(0.2)
