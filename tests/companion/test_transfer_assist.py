@@ -91,12 +91,18 @@ def test_several_frames_in_one_buffer_and_signed_frames_are_read():
     assert sent == [item(0)]
 
 
-def test_ardupilots_latest_item_is_sent_once_more_unasked_when_the_next_request_is_overdue():
+def ardupilot_upload() -> tuple[UploadAssist, list[bytes], Clock]:
+    """An ArduPilot upload of 3 items, item 0 sent on the vehicle's first request."""
     helper, sent, clock = assist()
     helper.ardupilot = True
     helper.outgoing(count(3))
     assert helper.incoming(request(0))
     helper.outgoing(item(0))
+    return helper, sent, clock
+
+
+def test_ardupilots_latest_item_is_sent_once_more_unasked_when_the_next_request_is_overdue():
+    helper, sent, clock = ardupilot_upload()
     clock.now += 0.05
     assert helper.incoming(request(1))  # answered at the first try: a round-trip sample
     assert helper.round_trip.smoothed_s == pytest.approx(0.05)
@@ -132,11 +138,7 @@ def test_without_ardupilot_nothing_is_sent_unasked():
 
 
 def test_ardupilots_invalid_sequence_nack_does_not_end_the_upload():
-    helper, sent, clock = assist()
-    helper.ardupilot = True
-    helper.outgoing(count(3))
-    assert helper.incoming(request(0))
-    helper.outgoing(item(0))
+    helper, sent, clock = ardupilot_upload()
     clock.now += 10.0
     helper.tick()  # item 0 unasked; the vehicle had it: INVALID_SEQUENCE, and it goes on
     nack = ack(result=mavlink2.MAV_MISSION_INVALID_SEQUENCE)
