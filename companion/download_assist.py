@@ -62,8 +62,7 @@ class _Download:
 
 class DownloadAssist(Assist):
     """`outgoing(data)` for mavsdk's frames, `incoming(frame)` (False: kept from mavsdk) for the vehicle's,
-    `tick()` often (the link's reader calls it every few tens of ms); `send` puts frames on the link.
-    Thread-safe."""
+    `tick()` often; `send` puts frames on the link. Thread-safe."""
 
     def __init__(self, send: Callable[[bytes], None], **options: object) -> None:
         super().__init__(send, **options)
@@ -130,22 +129,21 @@ class DownloadAssist(Assist):
             ask = self._download.ask if self._download is not None else None
             return 0.0 if ask is None else self._clock() - ask.first_at
 
-    def tick(self) -> None:
-        """Send the open request again once its answer is overdue."""
-        with self._lock:
-            download = self._download
-            ask = download.ask if download is not None else None
-            if ask is None:
-                return
-            if self._clock() - ask.first_at > GIVE_UP_S:
-                self._download = None
-                return
-            first_s = max(self.min_wait_s, self.round_trip.timeout_s)
-            wait_s = min(max(BACKOFF_CAP_S, first_s), first_s * 2.0**ask.tries)
-            if self._clock() - ask.sent_at < wait_s:
-                return
-            ask.tries += 1
-            ask.sent_at = self._clock()
-            self.asked += 1
-            frame = ask.frame
-        self._send(frame)
+    def _due(self) -> bytes | None:
+        """The open request again once its answer is overdue (under the lock)."""
+        download = self._download
+        ask = download.ask if download is not None else None
+        if ask is None:
+            return None
+        now = self._clock()
+        if now - ask.first_at > GIVE_UP_S:
+            self._download = None
+            return None
+        first_s = max(self.min_wait_s, self.round_trip.timeout_s)
+        wait_s = min(max(BACKOFF_CAP_S, first_s), first_s * 2.0**ask.tries)
+        if now - ask.sent_at < wait_s:
+            return None
+        ask.tries += 1
+        ask.sent_at = now
+        self.asked += 1
+        return ask.frame

@@ -28,9 +28,8 @@ class DownloadPacing:
     """mavsdk's step for the next download (`step_s`), how it ended (`ended(lost=...)`), and the
     `--timeout` bound on silence (`unless_silent`, `silent`) when an assist watches."""
 
-    def __init__(self, assist: DownloadAssist | None, timeout_s: float) -> None:
+    def __init__(self, assist: DownloadAssist | None) -> None:
         self._assist = assist
-        self.timeout_s = timeout_s
         self._retry_s = MAVSDK_DOWNLOAD_RETRY_S
 
     @property
@@ -43,12 +42,12 @@ class DownloadPacing:
         slower = min(MAVSDK_DOWNLOAD_RETRY_MAX_S, 2.0 * self._retry_s)
         self._retry_s = slower if lost else MAVSDK_DOWNLOAD_RETRY_S
 
-    def silent(self) -> bool:
+    def silent(self, timeout_s: float) -> bool:
         """The assist's open request has gone unanswered for longer than `timeout_s`."""
-        return self._assist is not None and self._assist.silent_s() > self.timeout_s
+        return self._assist is not None and self._assist.silent_s() > timeout_s
 
-    async def unless_silent(self, call: Awaitable[T]) -> T:
-        """`call`, ended by TimeoutError once `silent()` (as is, without an assist)."""
+    async def unless_silent(self, call: Awaitable[T], timeout_s: float) -> T:
+        """`call`, ended by TimeoutError once `silent(timeout_s)` (as is, without an assist)."""
         if self._assist is None:
             return await call
         task = asyncio.ensure_future(call)
@@ -57,7 +56,7 @@ class DownloadPacing:
                 done, _ = await asyncio.wait([task], timeout=SILENCE_POLL_S)
                 if done:
                     return task.result()
-                if self.silent():
+                if self.silent(timeout_s):
                     raise TimeoutError
         finally:
             task.cancel()

@@ -103,7 +103,7 @@ class MavsdkUploader:
         self._watch: MissionWatch | None = None
         self.timeout_s = timeout_s
         self._bridge = bridge
-        self._pacing = DownloadPacing(bridge.downloads if bridge is not None else None, timeout_s)
+        self._pacing = DownloadPacing(bridge.downloads if bridge is not None else None)
         self._progress = progress
         self._mavsdk: Mavsdk | None = None
         self._system: System | None = None
@@ -362,11 +362,9 @@ class MavsdkUploader:
         call = _call_name("download", mission_type)
         bound_s = wait_bound_s(self.timeout_s, DOWNLOAD_ITEMS) if bound_s is None else bound_s
         self._retry_every(self._pacing.step_s)
+        fetching = self._pacing.unless_silent(self._bounded(bound_s, fetch()), self.timeout_s)
         try:
-            items = [
-                from_mavsdk(item)
-                for item in await self._pacing.unless_silent(self._bounded(bound_s, fetch()))
-            ]
+            items = [from_mavsdk(item) for item in await fetching]
         except MissionRawError as exc:
             if exc.result != MissionRawResult.NO_MISSION_AVAILABLE:
                 error = classify(call, exc)
@@ -377,7 +375,7 @@ class MavsdkUploader:
         except TimeoutError as exc:
             await self._cancel(self.mission_raw.cancel_mission_download)
             self._pacing.ended(lost=True)
-            waited_s = self.timeout_s if self._pacing.silent() else bound_s
+            waited_s = self.timeout_s if self._pacing.silent(self.timeout_s) else bound_s
             raise TransferLost(call, f"no answer within {waited_s:g} s") from exc
         self._pacing.ended(lost=False)
         return items

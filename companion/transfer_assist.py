@@ -100,7 +100,8 @@ class _Upload:
 
 class Assist:
     """What both transfer assists share: `outgoing(data)` reads mavsdk's frames and hands each
-    mission-protocol one to `_outgoing` under the lock; `send` puts frames on the link."""
+    mission-protocol one to `_outgoing` under the lock; `tick()` sends what `_due` (under the lock) says
+    is due; `send` puts frames on the link."""
 
     def __init__(
         self,
@@ -122,7 +123,17 @@ class Assist:
                 with self._lock:
                     self._outgoing(heard, frame)
 
+    def tick(self) -> None:
+        """The assist's timed send, if one is due (called often: see `raw_bridge.TICK_S`)."""
+        with self._lock:
+            frame = self._due()
+        if frame is not None:
+            self._send(frame)
+
     def _outgoing(self, heard: Heard, frame: bytes) -> None:
+        raise NotImplementedError
+
+    def _due(self) -> bytes | None:
         raise NotImplementedError
 
 
@@ -186,16 +197,12 @@ class UploadAssist(Assist):
         self._send(kept)
         return False
 
-    def tick(self) -> None:
-        """Send the COUNT again when no request has followed it for `COUNT_AGAIN_S`; with `ardupilot`,
-        the latest item once more when the next request is overdue."""
-        with self._lock:
-            frame = self._due(self._upload) if self._upload is not None else None
-        if frame is not None:
-            self._send(frame)
-
-    def _due(self, upload: _Upload) -> bytes | None:
-        """The frame to send now, if any (under the lock)."""
+    def _due(self) -> bytes | None:
+        """The COUNT again when no request has followed it for `COUNT_AGAIN_S`; with `ardupilot`, the
+        latest item once more when the next request is overdue (under the lock)."""
+        upload = self._upload
+        if upload is None:
+            return None
         now = self._clock()
         if not upload.requested:
             if now - upload.count_at < COUNT_AGAIN_S:
