@@ -28,18 +28,43 @@ import math
 import numpy as np
 
 from planner.geometry import norm
+from planner.jit import compiled
 from planner.memo import MemoView, Neighbours, answer
 from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, in_envelope
 
 FIRST_BATCH = 8
 MAX_BATCH = 64
 CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
-TWO_STAGE_NODES = 1500  # corners above which the tangency test at a node runs in two stages (cheaper)
 
 
-def _not_opposite(o1: np.ndarray, o2: np.ndarray, tol: np.ndarray | float) -> np.ndarray:
-    """True where o1 and o2 are not strictly on opposite sides (beyond ``tol``)."""
-    return (np.minimum(o1, o2) >= -tol) | (np.maximum(o1, o2) <= tol)
+@compiled
+def bitangent(
+    xs, ys, prev_dx, prev_dy, next_dx, next_dy, ax, ay, pax, pay, nax, nay, at_corner, skip, skipping, tol
+):
+    """The corners (xs, ys) that a segment from (ax, ay) is tangent at — their ring neighbours (offsets
+    prev_d*, next_d*) not strictly on opposite sides of its line, beyond ``tol`` times its length — and
+    tangent at (ax, ay) too when ``at_corner`` (neighbour offsets pa*, na*); leaving out ``skip`` when
+    ``skipping``. Returns their indices and distances from (ax, ay)."""
+    ids = np.empty(len(xs), np.intp)
+    dist = np.empty(len(xs))
+    m = 0
+    for i in range(len(xs)):
+        if skipping and skip[i]:
+            continue
+        rx, ry = xs[i] - ax, ys[i] - ay
+        d = math.sqrt(rx * rx + ry * ry)
+        band = tol * d
+        o1, o2 = rx * prev_dy[i] - ry * prev_dx[i], rx * next_dy[i] - ry * next_dx[i]
+        if d <= 0.0 or (min(o1, o2) < -band and max(o1, o2) > band):
+            continue
+        if at_corner:
+            o1, o2 = rx * pay - ry * pax, rx * nay - ry * nax
+            if min(o1, o2) < -band and max(o1, o2) > band:
+                continue
+        ids[m] = i
+        dist[m] = d
+        m += 1
+    return ids[:m], dist[:m]
 
 
 class _Queue:
@@ -91,9 +116,6 @@ def shortest_path(
     next_dx, next_dy = nxt[:, 0] - xs, nxt[:, 1] - ys
     goal_x, goal_y = float(goal[0]), float(goal[1])
     tol = active.tol
-    # a band at least as wide as any corner's (tol times its distance from a node): no corner is farther
-    # from another than the diagonal of their box, here grown by a relative 1e-6 against rounding
-    wide = tol * float(np.hypot(*np.ptp(pos, axis=0))) * (1.0 + 1e-6)
     g = np.full(n + 2, np.inf)
     parent = np.full(n + 2, -1, dtype=np.intp)
     settled = np.zeros(n + 2, dtype=bool)
@@ -103,38 +125,14 @@ def shortest_path(
 
     def candidates(v: int, ax: float, ay: float, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """The corners whose segment from node v is tangent at both ends, leaving out ``skip``, and
-        their distances from v.
-
-        On a large map tangency at corner v is tested first with the widest band any corner can have
-        (``wide``, no distances needed), and the exact tests run on the third or so that is left."""
-        rx, ry = xs - ax, ys - ay
-        sub, at_v = None, None
-        if v < n:
-            pax, pay = float(prev[v, 0]) - ax, float(prev[v, 1]) - ay
-            nax, nay = float(nxt[v, 0]) - ax, float(nxt[v, 1]) - ay
-            at_v = (rx * pay - ry * pax, rx * nay - ry * nax)
-            if n > TWO_STAGE_NODES:
-                keep = _not_opposite(*at_v, wide)
-                if skip is not None:
-                    keep &= ~skip
-                sub = np.flatnonzero(keep)
-                rx, ry, at_v = rx[sub], ry[sub], (at_v[0][sub], at_v[1][sub])
-        dist_to = norm(rx, ry)
-        band = tol * dist_to
-        # tangent at the candidate: its ring neighbours not on opposite sides of the line
-        if sub is None:
-            cand = _not_opposite(rx * prev_dy - ry * prev_dx, rx * next_dy - ry * next_dx, band)
-            if skip is not None:
-                cand &= ~skip
-        else:
-            pdx, pdy, ndx, ndy = prev_dx[sub], prev_dy[sub], next_dx[sub], next_dy[sub]
-            cand = _not_opposite(rx * pdy - ry * pdx, rx * ndy - ry * ndx, band)
-        if at_v is not None:
-            # and tangent at v
-            cand &= _not_opposite(*at_v, band)
-        cand &= dist_to > 0.0
-        ids = np.flatnonzero(cand)
-        return (ids if sub is None else sub[ids]), dist_to[ids]
+        their distances from v."""
+        pa = prev[v] - (ax, ay) if v < n else (0.0, 0.0)
+        na = nxt[v] - (ax, ay) if v < n else (0.0, 0.0)
+        leave_out = settled[:n] if skip is None else skip
+        return bitangent(
+            xs, ys, prev_dx, prev_dy, next_dx, next_dy, ax, ay, float(pa[0]), float(pa[1]), float(na[0]),
+            float(na[1]), v < n, leave_out, skip is not None, tol,
+        )  # fmt: skip
 
     def unshadowed(v: int, ids: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Which of the corners ``ids`` (at distances ``dist`` from node v) no nearby convex obstacle

@@ -12,6 +12,7 @@ hidden candidates before any segment is tested. All arrays are read-only once bu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -20,6 +21,7 @@ from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 from planner.geometry import cross, norm, object_array, ring_arrays
+from planner.jit import compiled
 from planner.merge import Blocked
 
 CHUNK = 8
@@ -250,37 +252,8 @@ class Active:
         near = near[self.chunk_whole[near] & (self.chunk_entity[near] != own)]
         if not len(near):
             return _NO_SHADOW
-        # (CHUNK, obstacles): corners relative to a, and their directions turned from the first corner's
-        rx, ry = self.chunk_x[:, near] - a[0], self.chunk_y[:, near] - a[1]
-        fx, fy = rx[0], ry[0]
-        turn = np.arctan2(fx * ry - fy * rx, fx * rx + fy * ry)
-        base = np.arctan2(fy, fx)
-        reach = rx * rx + ry * ry
-        far = np.sqrt(reach.max(axis=0)) + self.tol
-        lo = base + turn.min(axis=0) + SHADOW_EPS
-        hi = base + turn.max(axis=0) - SHADOW_EPS
-        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
-        proper = (hi > lo) & (reach.min(axis=0) > self.tol * self.tol)
-        if not proper.any():
-            return _NO_SHADOW
-        lo, hi, far = lo[proper], hi[proper], far[proper]
-        # to [-pi, pi), splitting the extents that wrap round
-        shift = np.floor((lo + np.pi) / (2 * np.pi)) * (2 * np.pi)
-        lo, hi = lo - shift, hi - shift
-        wrap = hi > np.pi
-        if wrap.any():
-            lo = np.concatenate([lo, np.full(int(wrap.sum()), -np.pi)])
-            hi = np.concatenate([np.minimum(hi, np.pi), hi[wrap] - 2 * np.pi])
-            far = np.concatenate([far, far[wrap]])
-        breaks = np.sort(np.concatenate([[-np.pi, np.pi], lo, hi]))
-        # an extent covers the pieces between the breaks from its lo to its hi; each piece takes the
-        # nearest obstacle's reach among those covering it
-        first = np.searchsorted(breaks, lo)
-        count = np.searchsorted(breaks, hi) - first
-        pieces = np.repeat(first - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
-        nearest = np.full(len(breaks) - 1, np.inf)
-        np.minimum.at(nearest, pieces, np.repeat(far, count))
-        return Envelope(breaks, nearest)
+        breaks, nearest = _envelope(self.chunk_x, self.chunk_y, near, float(a[0]), float(a[1]), self.tol)
+        return _NO_SHADOW if len(nearest) == 1 and nearest[0] == np.inf else Envelope(breaks, nearest)
 
     def fan_status(
         self,
@@ -409,6 +382,54 @@ class Active:
         if len(near) and np.any(shapely.relate_pattern(seg, scene.entities[near], "T********")):
             return False
         return scene.region is None or bool(scene.region.covers(seg))
+
+
+@compiled
+def _envelope(chunk_x, chunk_y, near, ax, ay, tol):
+    """``Active.envelope``'s breaks and nearest reach over the pieces, for the whole convex obstacles
+    ``near`` (columns of chunk_x / chunk_y) seen from (ax, ay)."""
+    count = len(near)
+    lo = np.empty(2 * count)
+    hi = np.empty(2 * count)
+    far = np.empty(2 * count)
+    m = 0
+    for j in range(count):
+        c = near[j]
+        fx, fy = chunk_x[0, c] - ax, chunk_y[0, c] - ay
+        t_lo, t_hi, most, least = 0.0, 0.0, 0.0, np.inf
+        for k in range(chunk_x.shape[0]):
+            rx, ry = chunk_x[k, c] - ax, chunk_y[k, c] - ay
+            turn = math.atan2(fx * ry - fy * rx, fx * rx + fy * ry)
+            t_lo, t_hi = min(t_lo, turn), max(t_hi, turn)
+            reach = rx * rx + ry * ry
+            most, least = max(most, reach), min(least, reach)
+        base = math.atan2(fy, fx)
+        low, high = base + t_lo + SHADOW_EPS, base + t_hi - SHADOW_EPS
+        # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
+        if not (high > low and least > tol * tol):
+            continue
+        # to [-pi, pi), splitting the extents that wrap round
+        shift = math.floor((low + math.pi) / (2 * math.pi)) * (2 * math.pi)
+        low, high = low - shift, high - shift
+        lo[m], hi[m], far[m] = low, min(high, math.pi), math.sqrt(most) + tol
+        m += 1
+        if high > math.pi:
+            lo[m], hi[m], far[m] = -math.pi, high - 2 * math.pi, far[m - 1]
+            m += 1
+    breaks = np.empty(2 * m + 2)
+    breaks[0], breaks[1] = -math.pi, math.pi
+    breaks[2 : m + 2] = lo[:m]
+    breaks[m + 2 :] = hi[:m]
+    breaks.sort()
+    # an extent covers the pieces between the breaks from its lo to its hi; each piece takes the
+    # nearest obstacle's reach among those covering it
+    nearest = np.full(2 * m + 1, np.inf)
+    first = np.searchsorted(breaks, lo[:m])
+    last = np.searchsorted(breaks, hi[:m])
+    for j in range(m):
+        for piece in range(first[j], last[j]):
+            nearest[piece] = min(nearest[piece], far[j])
+    return breaks, nearest
 
 
 def _near_line(a: np.ndarray, b: np.ndarray, box: np.ndarray, grow: float) -> np.ndarray:
