@@ -1,10 +1,10 @@
-"""Ring, node and edge arrays of the configuration space, and the vectorised segment test.
+"""Ring, node and edge arrays of the configuration space, and the compiled segment test.
 
 Every ring is stored with free space on its left, so a vertex where the ring turns right is a convex
 corner of the blocked side: only those (convex obstacle vertices, reflex fence corners) can be turning
 points of a shortest path. Edges are grouped in short runs ("chunks") with bounding boxes; a fan of
-segments from one node is tested against the chunks whose box overlaps each segment's, ring by ring
-outwards from the node, then against their edges with orientation tests. Near-degenerate contacts (a
+segments from one node is tested against the chunks whose box overlaps each segment's, nearest first,
+then against their edges with orientation tests. Near-degenerate contacts (a
 vertex within ``tol`` of the segment, collinear overlaps, an endpoint on an edge) are settled by
 shapely's exact predicates instead. Nearby convex obstacles also cast angular shadows that rule out
 hidden candidates before any segment is tested. All arrays are read-only once built.
@@ -26,9 +26,6 @@ from planner.merge import Blocked
 
 CHUNK = 8
 RING_GROWTH = 8.0
-# the staged segment test's first ring, in chunk scales: the search's shadow envelopes rule out most
-# segments that the nearest obstacles block, so a smaller ring seldom spares a segment the next one
-FIRST_RING = 8.0
 SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
 SIDE_TEST_PAIRS = 48  # (segment, chunk) pairs above which chunks beside a segment's line are left out first
@@ -269,82 +266,20 @@ class Active:
 
         ``a_id`` / ``end_ids`` are the vertex ids of the endpoints (-1 for start and goal), so the
         edges that merely touch them at their own corner are recognised. ``chunk_order`` /
-        ``chunk_dist`` are the active chunks sorted by distance from ``a``. Chunks are tested ring by
-        ring outwards, and segments already blocked drop out, so the many segments that a nearby
+        ``chunk_dist`` are the active chunks sorted by distance from ``a``. Chunks are tested nearest
+        first, and a segment's test ends at its first crossing, so the many segments that a nearby
         obstacle blocks never meet the far edges. ``blocker``, if given, receives for each BLOCKED
         segment an entity one of whose edges it crosses.
         """
-        status = np.full(len(ends), VISIBLE, dtype=np.int8)
-        crossed = np.full(len(ends), -1, dtype=np.intp)
-        lengths = norm(ends[:, 0] - a[0], ends[:, 1] - a[1])
-        reach = float(np.max(lengths, initial=0.0)) + self.tol
-        stop = int(np.searchsorted(chunk_dist, reach, side="right"))
-        begin = 0
-        radius = self.scene.chunk_scale * FIRST_RING
-        todo = np.arange(len(ends))
-        while begin < stop and len(todo):
-            end = min(stop, int(np.searchsorted(chunk_dist, radius, side="right")))
-            if end > begin:
-                part, by = self._fan_stage(a, a_id, ends[todo], end_ids[todo], chunk_order[begin:end])
-                status[todo] = np.maximum(status[todo], part)
-                crossed[todo[part == BLOCKED]] = by[part == BLOCKED]
-                todo = todo[(part != BLOCKED) & (lengths[todo] + self.tol >= radius)]
-                begin = end
-            radius *= RING_GROWTH
+        scene = self.scene
+        status, crossed = _fan(
+            float(a[0]), float(a[1]), a_id, ends, end_ids, chunk_order, chunk_dist, self.chunk_box,
+            self.chunk_start, self.chunk_stop, scene.vertex, scene.next, scene.next_id, scene.edge_length,
+            scene.vertex_entity, self.tol,
+        )  # fmt: skip
         if blocker is not None:
             blocker[:] = crossed
         return status
-
-    def _fan_stage(
-        self, a: np.ndarray, a_id: int, ends: np.ndarray, end_ids: np.ndarray, chunks: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The status of each segment from ``a`` to a row of ``ends`` against the chunks listed, and
-        for each blocked one an entity whose edge it crosses."""
-        count_segments = len(ends)
-        status = np.full(count_segments, VISIBLE, dtype=np.int8)
-        crossed = np.full(count_segments, -1, dtype=np.intp)
-        tol = self.tol
-        ax, ay = float(a[0]), float(a[1])
-        ex, ey = ends[:, 0], ends[:, 1]
-        # boxes as (minx, miny, -maxx, -maxy) against (maxx, maxy, -minx, -miny) of each segment
-        reach = np.concatenate([np.maximum(ends, a), -np.minimum(ends, a)], axis=1) + tol
-        seg, edges = self.edge_pairs(reach, chunks, a, ends, 2.0 * tol)
-        if not len(seg):
-            return status, crossed
-        scene = self.scene
-        px, py = scene.vertex[edges, 0], scene.vertex[edges, 1]
-        qx, qy = scene.next[edges, 0], scene.next[edges, 1]
-        dx, dy = ex - ax, ey - ay
-        band = (tol * norm(dx, dy))[seg]
-        dx, dy, bx, by = dx[seg], dy[seg], ex[seg], ey[seg]
-        o1 = dx * (py - ay) - dy * (px - ax)
-        o2 = dx * (qy - ay) - dy * (qx - ax)
-        ux, uy = qx - px, qy - py
-        o3 = ux * (ay - py) - uy * (ax - px)
-        o4 = ux * (by - py) - uy * (bx - px)
-        etol = tol * scene.edge_length[edges]
-        lo12, hi12 = np.minimum(o1, o2), np.maximum(o1, o2)
-        lo34, hi34 = np.minimum(o3, o4), np.maximum(o3, o4)
-        proper = (lo12 < -band) & (hi12 > band) & (lo34 < -etol) & (hi34 > etol)
-        blocked = np.bincount(seg[proper], minlength=count_segments) > 0
-        crossed[seg[proper]] = scene.vertex_entity[edges[proper]]
-        touch = (lo12 <= band) & (hi12 >= -band) & (lo34 <= etol) & (hi34 >= -etol)
-        touch &= ~blocked[seg]
-        if touch.any():
-            nid = scene.next_id[edges]
-            bid = end_ids[seg]
-            touch &= (edges != a_id) & (nid != a_id) & (edges != bid) & (nid != bid)
-            collinear = touch & (np.abs(o1) <= band) & (np.abs(o2) <= band)
-            if collinear.any():
-                dd = dx * dx + dy * dy
-                tp = ((px - ax) * dx + (py - ay) * dy) / dd
-                tq = ((qx - ax) * dx + (qy - ay) * dy) / dd
-                lead = tol / np.maximum(np.sqrt(dd), tol)
-                overlap = (np.maximum(tp, tq) > lead) & (np.minimum(tp, tq) < 1.0 - lead)
-                touch &= ~collinear | overlap
-            status[np.bincount(seg[touch], minlength=count_segments) > 0] = DEGENERATE
-        status[blocked] = BLOCKED
-        return status, crossed
 
     def edge_pairs(
         self, reach: np.ndarray, chunks: np.ndarray, a: np.ndarray, b: np.ndarray, grow: float
@@ -382,6 +317,59 @@ class Active:
         if len(near) and np.any(shapely.relate_pattern(seg, scene.entities[near], "T********")):
             return False
         return scene.region is None or bool(scene.region.covers(seg))
+
+
+@compiled
+def _fan(ax, ay, a_id, ends, end_ids, chunk_order, chunk_dist, box, chunk_start, chunk_stop, vertex, nxt,
+         next_id, edge_length, vertex_entity, tol):  # fmt: skip
+    """``Active.fan_status``'s statuses and blockers, one segment at a time: the chunks in order of
+    distance, as far as the segment reaches; a chunk whose box meets the segment's (grown by ``tol``) has
+    its edges tested, and the first proper crossing ends the segment's scan."""
+    status = np.full(len(ends), VISIBLE, dtype=np.int8)
+    crossed = np.full(len(ends), -1, dtype=np.intp)
+    for i in range(len(ends)):
+        bx, by = ends[i, 0], ends[i, 1]
+        b_id = end_ids[i]
+        dx, dy = bx - ax, by - ay
+        dd = dx * dx + dy * dy
+        length = math.sqrt(dd)
+        band = tol * length
+        lead = tol / max(length, tol)
+        x0, x1, y0, y1 = min(ax, bx) - tol, max(ax, bx) + tol, min(ay, by) - tol, max(ay, by) + tol
+        for j in range(len(chunk_order)):
+            if chunk_dist[j] > length + tol or status[i] == BLOCKED:
+                break
+            c = chunk_order[j]
+            if box[c, 0] > x1 or box[c, 1] > y1 or box[c, 2] < x0 or box[c, 3] < y0:
+                continue
+            for e in range(chunk_start[c], chunk_stop[c]):
+                px, py, qx, qy = vertex[e, 0], vertex[e, 1], nxt[e, 0], nxt[e, 1]
+                o1 = dx * (py - ay) - dy * (px - ax)
+                o2 = dx * (qy - ay) - dy * (qx - ax)
+                lo12, hi12 = min(o1, o2), max(o1, o2)
+                if lo12 > band or hi12 < -band:
+                    continue
+                ux, uy = qx - px, qy - py
+                o3 = ux * (ay - py) - uy * (ax - px)
+                o4 = ux * (by - py) - uy * (bx - px)
+                lo34, hi34 = min(o3, o4), max(o3, o4)
+                etol = tol * edge_length[e]
+                if lo34 > etol or hi34 < -etol:
+                    continue
+                if lo12 < -band and hi12 > band and lo34 < -etol and hi34 > etol:
+                    status[i] = BLOCKED
+                    crossed[i] = vertex_entity[e]
+                    break
+                own = e in (a_id, b_id) or next_id[e] in (a_id, b_id)  # an edge at the segment's own corner
+                if status[i] == DEGENERATE or own:
+                    continue
+                if abs(o1) <= band and abs(o2) <= band:  # collinear: degenerate only where they overlap
+                    tp = ((px - ax) * dx + (py - ay) * dy) / dd
+                    tq = ((qx - ax) * dx + (qy - ay) * dy) / dd
+                    if not (max(tp, tq) > lead and min(tp, tq) < 1.0 - lead):
+                        continue
+                status[i] = DEGENERATE
+    return status, crossed
 
 
 @compiled
