@@ -48,22 +48,18 @@ def bitangent(
     ids = np.empty(len(xs), np.intp)
     dist = np.empty(len(xs))
     m = 0
-    for i in range(len(xs)):
-        if skipping and skip[i]:
-            continue
+    for i in range(len(xs)):  # branch-free: the test's outcome is written over, or kept
         rx, ry = xs[i] - ax, ys[i] - ay
         d = math.sqrt(rx * rx + ry * ry)
         band = tol * d
         o1, o2 = rx * prev_dy[i] - ry * prev_dx[i], rx * next_dy[i] - ry * next_dx[i]
-        if d <= 0.0 or (min(o1, o2) < -band and max(o1, o2) > band):
-            continue
-        if at_corner:
-            o1, o2 = rx * pay - ry * pax, rx * nay - ry * nax
-            if min(o1, o2) < -band and max(o1, o2) > band:
-                continue
+        keep = (d > 0.0) & ((min(o1, o2) >= -band) | (max(o1, o2) <= band))
+        o1, o2 = rx * pay - ry * pax, rx * nay - ry * nax
+        keep &= (not at_corner) | (min(o1, o2) >= -band) | (max(o1, o2) <= band)
+        keep &= not (skipping & skip[i])
         ids[m] = i
         dist[m] = d
-        m += 1
+        m += keep
     return ids[:m], dist[:m]
 
 

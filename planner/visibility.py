@@ -166,9 +166,32 @@ _NO_SHADOW = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
 
 def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """True for each end that ``envelope`` hides from ``a`` (``dist``: its distance from ``a``)."""
-    angle = np.arctan2(ends[:, 1] - a[1], ends[:, 0] - a[0])
-    piece = np.minimum(np.searchsorted(envelope.breaks, angle, side="right") - 1, len(envelope.far) - 1)
-    return dist > envelope.far[piece]
+    return _hidden(envelope.breaks, envelope.far, float(a[0]), float(a[1]), ends, dist)
+
+
+@compiled
+def _hidden(breaks, far, ax, ay, ends, dist):
+    """``in_envelope`` for the end rows (x, y)."""
+    hidden = np.empty(len(ends), dtype=np.bool_)
+    last = len(far) - 1
+    for i in range(len(ends)):
+        angle = math.atan2(ends[i, 1] - ay, ends[i, 0] - ax)
+        piece = min(np.searchsorted(breaks, angle, side="right") - 1, last)
+        hidden[i] = dist[i] > far[piece]
+    return hidden
+
+
+@compiled
+def _by_distance(box, ax, ay):
+    """The chunks (rows of ``box``: minx, miny, maxx, maxy) sorted by the distance of their box from
+    (ax, ay), and those distances."""
+    dist = np.empty(len(box))
+    for c in range(len(box)):
+        dx = max(box[c, 0] - ax, ax - box[c, 2], 0.0)
+        dy = max(box[c, 1] - ay, ay - box[c, 3], 0.0)
+        dist[c] = math.sqrt(dx * dx + dy * dy)
+    order = np.argsort(dist)
+    return order, dist[order]
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,12 +214,7 @@ class Active:
 
     def chunks_by_distance(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Active chunk indices sorted by the distance of their box from ``a``, and those distances."""
-        box = self.chunk_box
-        dx = np.maximum(np.maximum(box[:, 0] - a[0], a[0] - box[:, 2]), 0.0)
-        dy = np.maximum(np.maximum(box[:, 1] - a[1], a[1] - box[:, 3]), 0.0)
-        dist = norm(dx, dy)
-        order = np.argsort(dist)
-        return order, dist[order]
+        return _by_distance(self.chunk_box, float(a[0]), float(a[1]))
 
     def shadowed(
         self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
