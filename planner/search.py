@@ -35,18 +35,23 @@ from planner.visibility import BLOCKED, DEGENERATE, UNKNOWN, VISIBLE, Active, in
 FIRST_BATCH = 8
 MAX_BATCH = 64
 CASTERS = 96  # nearest chunks whose convex obstacles cast shadows over a node's candidates
+Vector = np.ndarray | float
+ANY_SIDE = (0.0, 0.0, 0.0)  # a ``taut`` line that keeps every side
 
 
 @compiled
 def bitangent(
-    xs, ys, prev_dx, prev_dy, next_dx, next_dy, ax, ay, pax, pay, nax, nay, at_corner, skip, skipping, tol
-):
+    xs, ys, prev_dx, prev_dy, next_dx, next_dy, ax, ay, pax, pay, nax, nay, at_corner, skip, skipping, line,
+    tol,
+):  # fmt: skip
     """The corners (xs, ys) that a segment from (ax, ay) is tangent at — their ring neighbours (offsets
     prev_d*, next_d*) not strictly on opposite sides of its line, beyond ``tol`` times its length — and
-    tangent at (ax, ay) too when ``at_corner`` (neighbour offsets pa*, na*); leaving out ``skip`` when
-    ``skipping``. Returns their indices and distances from (ax, ay)."""
+    tangent at (ax, ay) too when ``at_corner`` (neighbour offsets pa*, na*), leaving out ``skip`` when
+    ``skipping``; with a ``line`` (tx, ty, band) only those on its left, or within band times their
+    distance of it (``taut``). Returns their indices and distances from (ax, ay)."""
     ids = np.empty(len(xs), np.intp)
     dist = np.empty(len(xs))
+    tx, ty, tb = line
     m = 0
     for i in range(len(xs)):  # branch-free: the test's outcome is written over, or kept
         rx, ry = xs[i] - ax, ys[i] - ay
@@ -57,10 +62,18 @@ def bitangent(
         o1, o2 = rx * pay - ry * pax, rx * nay - ry * nax
         keep &= (not at_corner) | (min(o1, o2) >= -band) | (max(o1, o2) <= band)
         keep &= not (skipping & skip[i])
+        keep &= tx * ry - ty * rx >= -tb * d
         ids[m] = i
         dist[m] = d
         m += keep
     return ids[:m], dist[:m]
+
+
+def taut(rx: Vector, ry: Vector, dist: Vector, line: tuple[float, float, float]) -> Vector:
+    """Which offsets (rx, ry), at distances ``dist``, lie left of ``line`` (tx, ty, band) or within band
+    times their distance of it: where a taut path can go on from a corner it came to along (tx, ty)."""
+    tx, ty, tb = line
+    return tx * ry - ty * rx >= -tb * dist
 
 
 class _Queue:
@@ -119,15 +132,17 @@ def shortest_path(
     counter = itertools.count()
     queues: dict[int, _Queue] = {}
 
-    def candidates(v: int, ax: float, ay: float, skip: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """The corners whose segment from node v is tangent at both ends, leaving out ``skip``, and
-        their distances from v."""
+    def candidates(
+        v: int, ax: float, ay: float, skip: np.ndarray | None, line: tuple[float, float, float] = ANY_SIDE
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The corners whose segment from node v is tangent at both ends (and ``taut`` after ``line``),
+        leaving out ``skip``, and their distances from v."""
         pa = prev[v] - (ax, ay) if v < n else (0.0, 0.0)
         na = nxt[v] - (ax, ay) if v < n else (0.0, 0.0)
         leave_out = settled[:n] if skip is None else skip
         return bitangent(
             xs, ys, prev_dx, prev_dy, next_dx, next_dy, ax, ay, float(pa[0]), float(pa[1]), float(na[0]),
-            float(na[1]), v < n, leave_out, skip is not None, tol,
+            float(na[1]), v < n, leave_out, skip is not None, line, tol,
         )  # fmt: skip
 
     def unshadowed(v: int, ids: np.ndarray, dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -185,11 +200,11 @@ def shortest_path(
             table[v] = VISIBLE if active.exact_visible(pos[v], goal) else BLOCKED
         return bool(table[v] == VISIBLE)
 
-    def bends(v: int, via: int, ids: np.ndarray, length: np.ndarray) -> tuple[np.ndarray | None, bool]:
-        """Which of ``ids`` keep the path taut at v (None: all) — it bends only around v's own corner —
-        and whether the goal is tangent at v and does."""
+    def bends(v: int, via: int) -> tuple[tuple[float, float, float], bool]:
+        """The line that the path's next leg must keep ``taut`` after at v (``ANY_SIDE``: none) — it
+        bends only around v's own corner — and whether the goal is tangent at v and does."""
         if v >= n:
-            return None, True
+            return ANY_SIDE, True
         ax, ay = float(pos[v, 0]), float(pos[v, 1])
         gx, gy = goal_x - ax, goal_y - ay
         glen = math.hypot(gx, gy)
@@ -198,16 +213,15 @@ def shortest_path(
         g1, g2 = gx * pay - gy * pax, gx * nay - gy * nax
         goal_ok = min(g1, g2) >= -tol * glen or max(g1, g2) <= tol * glen
         if via < 0:
-            return None, goal_ok
+            return ANY_SIDE, goal_ok
         dx, dy = ax - float(pos[via, 0]), ay - float(pos[via, 1])
         din_len = math.hypot(dx, dy)
         side = (dx * pay - dy * pax) + (dx * nay - dy * nax)
         if abs(side) <= tol * din_len * (math.hypot(pax, pay) + math.hypot(nax, nay)):
-            return None, goal_ok
+            return ANY_SIDE, goal_ok
         sign = 1.0 if side > 0 else -1.0
-        rx, ry = xs[ids] - ax, ys[ids] - ay
-        taut = (dx * ry - dy * rx) * sign >= -tol * din_len * length
-        return taut, goal_ok and (dx * gy - dy * gx) * sign >= -tol * din_len * glen
+        line = (dx * sign, dy * sign, tol * din_len)
+        return line, goal_ok and bool(taut(gx, gy, glen, line))
 
     def settle(v: int, dist: float, via: int) -> None:
         settled[v] = True
@@ -226,16 +240,13 @@ def shortest_path(
             row = memo.neighbours(int(vid[v]))
             if row is None and memo.reached_before(int(vid[v])):
                 row = learn_all(v)
+        line, goal_ok = bends(v, via)
         if row is not None:
             ids, length = row.ids, row.length
-            taut, goal_ok = bends(v, via, ids, length)
-            keep = ~settled[ids] if taut is None else ~settled[ids] & taut
+            keep = ~settled[ids] & taut(xs[ids] - a[0], ys[ids] - a[1], length, line)
             ids, length = ids[keep], length[keep]
         else:
-            ids, length = candidates(v, float(a[0]), float(a[1]), settled[:n])
-            taut, goal_ok = bends(v, via, ids, length)
-            if taut is not None:
-                ids, length = ids[taut], length[taut]
+            ids, length = candidates(v, float(a[0]), float(a[1]), settled[:n], line)
         keys = dist + length + h[ids]
         if goal_ok:
             ids = np.append(ids, g_id)

@@ -182,16 +182,14 @@ def _hidden(breaks, far, ax, ay, ends, dist):
 
 
 @compiled
-def _by_distance(box, ax, ay):
-    """The chunks (rows of ``box``: minx, miny, maxx, maxy) sorted by the distance of their box from
-    (ax, ay), and those distances."""
+def _box_distance(box, ax, ay):
+    """The distance of each box (rows minx, miny, maxx, maxy) from (ax, ay)."""
     dist = np.empty(len(box))
     for c in range(len(box)):
         dx = max(box[c, 0] - ax, ax - box[c, 2], 0.0)
         dy = max(box[c, 1] - ay, ay - box[c, 3], 0.0)
         dist[c] = math.sqrt(dx * dx + dy * dy)
-    order = np.argsort(dist)
-    return order, dist[order]
+    return dist
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,7 +212,9 @@ class Active:
 
     def chunks_by_distance(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Active chunk indices sorted by the distance of their box from ``a``, and those distances."""
-        return _by_distance(self.chunk_box, float(a[0]), float(a[1]))
+        dist = _box_distance(self.chunk_box, float(a[0]), float(a[1]))
+        order = np.argsort(dist)  # numpy's sort: several times numba's on a thousand chunks
+        return order, dist[order]
 
     def shadowed(
         self, a: np.ndarray, own: int, chunk_order: np.ndarray, ends: np.ndarray, dist: np.ndarray
