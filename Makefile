@@ -15,6 +15,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -c 'import planner; planner.warm_up()'  # compile the planner's kernels (cached)
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -36,6 +37,7 @@ $(BENCH_STAMP): pyproject.toml
 	test -x $(BENCH_BIN)/python || $(PYTHON) -m venv $(BENCH_VENV)
 	$(BENCH_BIN)/python -m pip install --quiet --upgrade pip
 	$(BENCH_BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BENCH_BIN)/python -c 'import planner; planner.warm_up()'
 	touch $(BENCH_STAMP)
 
 # The peer adapters and the tiny benchmark set against the real peers.

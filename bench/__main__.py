@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import planner
 from bench import margin, paper, peers, summary
 from bench.fields import Field, clutter_field, random_field, slalom_field
 from bench.report import Section, chart_svg, machine, machine_table
@@ -118,6 +119,7 @@ def run(profile: Profile) -> list[Section]:
     """Every section of the set, printing each as it finishes."""
     facts = machine()
     sections = [Section("Machine", machine_table(facts), facts)]
+    planner.warm_up()  # the compiled kernels load (or compile) before any call is timed
     ours_growth = Growth(runs=profile.runs, total_s=OURS_BUDGET_S)
     steps = (
         lambda: paper.main_table(profile.paper_sizes, runs=profile.runs, growth=ours_growth),

@@ -7,7 +7,8 @@ imports pymavlink, mavsdk, asyncio, file I/O or the other packages of this proje
 corner_error=None)`` plans one query; ``ConfigurationSpace(obstacles, *, fence=None, margin=0.0,
 corner_error=None).plan(start, goal, ...)`` prepares a map once for many queries. Both return a frozen
 ``Plan``. ``corner_error`` (metres) turns on exact clearance: corners are arcs of the margin, one node
-each, and the waypoints circumscribe each arc within ``corner_error``.
+each, and the waypoints circumscribe each arc within ``corner_error``. The innermost loops are
+compiled (numba) on first use and cached on disk; ``warm_up()`` compiles them ahead of a first plan.
 """
 
 from planner.errors import (
@@ -18,7 +19,7 @@ from planner.errors import (
     PlannerError,
 )
 from planner.result import Plan
-from planner.space import METHODS, ConfigurationSpace, plan
+from planner.space import METHODS, ConfigurationSpace, plan, warm_up
 
 __all__ = [
     "METHODS",
@@ -30,4 +31,5 @@ __all__ = [
     "Plan",
     "PlannerError",
     "plan",
+    "warm_up",
 ]

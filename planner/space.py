@@ -325,3 +325,12 @@ def plan(
     """
     space = ConfigurationSpace(obstacles, fence=fence, margin=margin, corner_error=corner_error)
     return space.plan(start, goal, method=method, rho=rho, rho_step=rho_step)
+
+
+def warm_up() -> None:
+    """Compile the planner's kernels now (``planner.jit``; cached on disk, so only a fresh install pays
+    the compilation, some seconds): plans round three squares at margin 0 and with exact clearance."""
+    corners = ((20, -5), (45, -12), (45, 3))
+    squares = [[(x, y), (x + 10, y), (x + 10, y + 10), (x, y + 10)] for x, y in corners]
+    for options in ({}, {"margin": 1.0, "corner_error": 0.05}):
+        ConfigurationSpace(squares, **options).plan((0.0, 0.0), (80.0, 1.0))
