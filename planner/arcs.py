@@ -92,29 +92,6 @@ def _point_segment(px: np.ndarray, py: np.ndarray, ax, ay, bx, by) -> np.ndarray
     return np.hypot(px - (ax + t * ux), py - (ay + t * uy))
 
 
-def closer_than(a: np.ndarray, b: np.ndarray, p: np.ndarray, q: np.ndarray, limit: float) -> np.ndarray:
-    """True where segment a-b and segment p-q (rows) cross, touch or come closer than ``limit``.
-
-    Pairs where one segment lies wholly beyond ``limit`` on one side of the other's line are settled
-    by four orientation tests; only the rest are measured.
-    """
-    ux, uy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    vx, vy = q[:, 0] - p[:, 0], q[:, 1] - p[:, 1]
-    o1 = ux * (p[:, 1] - a[:, 1]) - uy * (p[:, 0] - a[:, 0])
-    o2 = ux * (q[:, 1] - a[:, 1]) - uy * (q[:, 0] - a[:, 0])
-    o3 = vx * (a[:, 1] - p[:, 1]) - vy * (a[:, 0] - p[:, 0])
-    o4 = vx * (b[:, 1] - p[:, 1]) - vy * (b[:, 0] - p[:, 0])
-    band_u = limit * np.hypot(ux, uy)
-    band_v = limit * np.hypot(vx, vy)
-    apart = ((o1 > band_u) & (o2 > band_u)) | ((o1 < -band_u) & (o2 < -band_u))
-    apart |= ((o3 > band_v) & (o4 > band_v)) | ((o3 < -band_v) & (o4 < -band_v))
-    out = (o1 * o2 < 0.0) & (o3 * o4 < 0.0) & ~apart
-    rest = np.flatnonzero(~apart & ~out)
-    if len(rest):
-        out[rest] = segment_distance(a[rest], b[rest], p[rest], q[rest]) < limit
-    return out
-
-
 def segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Distance between segments a-b and p-q (rows broadcast): 0 where they cross or touch."""
     ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]

@@ -31,10 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.arcs import ANGLE_TOL, Seals, closer_than, corner_frame, normal_angle, progress, tangents
+from planner.arcs import ANGLE_TOL, Seals, corner_frame, normal_angle
 from planner.barriers import goal_barriers
+from planner.jit import compiled
 from planner.memo import MemoView, answer
-from planner.visibility import RING_GROWTH, Active, Envelope, in_envelope
+from planner.visibility import Active, Envelope, in_envelope
 
 FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
@@ -45,9 +46,9 @@ BARRIERS_AFTER = 8  # settled states before the keys take the barriers' bound (p
 SHADOWS_AFTER = 8
 EARLY_SHADOWS = 256  # facing corners above which the shadows come before the tangents
 FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
-ONE_STAGE = 64  # chunks in reach up to which a batch meets them all in one stage (rings would cost more)
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
+_NO_MASK = np.zeros(0, dtype=bool)  # the senses of a state's corners, not sorted out
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,59 +97,8 @@ def arc_keys(nodes: np.ndarray) -> np.ndarray:
     return np.sort(np.concatenate([2 * nodes, 2 * nodes + 1]))
 
 
-def clear(
-    active: Active,
-    seals: Seals,
-    radius: float,
-    starts: np.ndarray,
-    ends: np.ndarray,
-    centre: np.ndarray,
-    chunk_order: np.ndarray,
-    chunk_dist: np.ndarray,
-    blocker: np.ndarray | None = None,
-) -> np.ndarray:
-    """CLEAR or BLOCKED for each segment starts[k] -> ends[k], all within ``radius`` of ``centre``.
-
-    Edge chunks are tested ring by ring outwards from ``centre`` and blocked segments drop out, as in
-    ``Active.fan_status``. ``blocker``, if given, receives for each segment blocked by coming too
-    close to an edge that edge's entity (-1 for a seal).
-    """
-    tol = active.tol
-    status = np.full(len(ends), CLEAR, dtype=np.int8)
-    near = np.full(len(ends), -1, dtype=np.intp)
-    if len(seals.segments):
-        live = active.entity_mask[seals.entities].all(axis=1)
-        seg = seals.segments[live]
-        if len(seg):
-            hit = _crosses(starts[:, None, :], ends[:, None, :], seg[None, :, 0], seg[None, :, 1], tol)
-            status[hit.any(axis=1)] = BLOCKED
-    reach_each = np.hypot(*(ends - centre).T) + 2.0 * radius + tol
-    stop = int(np.searchsorted(chunk_dist, float(np.max(reach_each, initial=0.0)), side="right"))
-    begin = 0
-    ring = active.scene.chunk_scale + 2.0 * radius if stop > ONE_STAGE else np.inf
-    todo = np.flatnonzero(status == CLEAR)
-    while begin < stop and len(todo):
-        end = min(stop, int(np.searchsorted(chunk_dist, ring, side="right")))
-        if end > begin:
-            part, by = _stage(active, radius, starts[todo], ends[todo], chunk_order[begin:end])
-            status[todo[part]] = BLOCKED
-            near[todo[part]] = by[part]
-            todo = todo[~part & (reach_each[todo] >= ring)]
-            begin = end
-        ring *= RING_GROWTH
-    if blocker is not None:
-        blocker[:] = near
-    return status
-
-
-def arriving(
-    centre: np.ndarray,
-    corners: np.ndarray,
-    theta_in: np.ndarray,
-    theta_out: np.ndarray,
-    phi: np.ndarray,
-    radius: float,
-) -> tuple[np.ndarray, np.ndarray]:
+@compiled
+def arriving(centre, corners, theta_in, theta_out, phi, radius):
     """Masks of the ``corners`` whose arc (radius ``radius``, normals from theta_in clockwise over phi to
     theta_out) a common tangent from a circle of radius at most ``radius`` round ``centre`` can meet,
     travelling with the ring (sense +1) and against it (sense -1).
@@ -157,58 +107,228 @@ def arriving(
     normal at the target (left of it with the ring, right against) is within as much of the normal
     that direction gives; that normal must lie on the target's arc.
     """
-    dx, dy = corners[:, 0] - centre[0], corners[:, 1] - centre[1]
-    left = np.arctan2(dx, -dy)  # the direction of left(centre to corner)
-    slack = np.arcsin(np.minimum(1.0, 2.0 * radius / np.maximum(np.hypot(dx, dy), 1e-300))) + 1e-6
-    top = phi + slack
-    wide = top >= np.pi
-    with_ring = (theta_in - left + np.pi) % (2.0 * np.pi) - np.pi
-    against = (left - theta_out) % (2.0 * np.pi) - np.pi  # the normal is right(d), at left + pi
-    plus = ((with_ring >= -slack) & (with_ring <= top)) | wide
-    minus = ((against >= -slack) & (against <= top)) | wide
+    count = len(corners)
+    plus = np.empty(count, np.bool_)
+    minus = np.empty(count, np.bool_)
+    for i in range(count):
+        dx, dy = corners[i, 0] - centre[0], corners[i, 1] - centre[1]
+        left = math.atan2(dx, -dy)  # the direction of left(centre to corner)
+        slack = math.asin(min(1.0, 2.0 * radius / max(math.hypot(dx, dy), 1e-300))) + 1e-6
+        top = phi[i] + slack
+        wide = top >= math.pi
+        with_ring = (theta_in[i] - left + math.pi) % (2.0 * math.pi) - math.pi
+        against = (left - theta_out[i]) % (2.0 * math.pi) - math.pi  # the normal is right(d), at left + pi
+        plus[i] = (with_ring >= -slack and with_ring <= top) or wide
+        minus[i] = (against >= -slack and against <= top) or wide
     return plus, minus
+
+
+@compiled
+def _facing(xs, ys, cx, cy, s, mid, half, radius):
+    """The corners (xs, ys) whose tangent from the arc round (cx, cy) in sense ``s`` can leave within the
+    progress whose normals lie within ``half`` of the direction ``mid``: the normal towards a corner
+    turns by at most asin(2r / distance) to become the tangent's normal.
+
+    That normal, s * left(d) for d the centre-to-centre vector, lies within half + asin(2r / |d|) of
+    the middle normal; the cosine of that angle times |d| is cos(half) sqrt(|d|^2 - 4r^2) - 2r
+    sin(half), so the test needs no angles per corner (and keeps a corner FACING_SLACK radians beyond,
+    as well as every corner within 2r).
+    """
+    ids = np.empty(len(xs), np.intp)
+    sin_mid, cos_mid = math.sin(mid), math.cos(mid)
+    cos_half, sin_half = math.cos(half), math.sin(half)
+    four = 4.0 * radius * radius
+    m = 0
+    for i in range(len(xs)):
+        dx, dy = xs[i] - cx, ys[i] - cy
+        along = s * (dx * sin_mid - dy * cos_mid)  # s * left(d) . the middle normal
+        root = math.sqrt(max(dx * dx + dy * dy - four, 0.0))
+        least = cos_half * root - 2.0 * radius * sin_half - FACING_SLACK * (root + 2.0 * radius)
+        if along >= least or root == 0.0:
+            ids[m] = i
+            m += 1
+    return ids[:m]
+
+
+@compiled
+def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g, first_hi, node, s, a, hi,
+             g, radius, tol, gx, gy):  # fmt: skip
+    """The tangents a state (``node``'s arc in sense s, met at progress a at cost g, left no later than
+    hi) queues, in key order: to the corners ``near`` with the ring (where ``plus``, if ``senses``),
+    against it (where ``minus``), then to the goal (pos[len(phi) + 1]).
+
+    A directed common tangent of the circles (c, r_u) and (c', r_v) (signed radii, +r with the ring)
+    has direction u = (l d + w left(d)) / |d|^2, for d = c' - c, w = r_v - r_u and l^2 = |d|^2 - w^2;
+    its points are c + r left(u). It is kept if it leaves within [a, hi] (ANGLE_TOL either side, on a
+    corner's arc), meets the target's arc within [0, phi] (as much) and no first arrival on the same
+    free part of the target's arc reaches its arrival hugging the arc at no more cost (plus ``tol``).
+    Returns the targets, senses, arrival and leave progress, cost, key (cost + the straight line to
+    (gx, gy)) and both tangent points of each, sorted by key (stable).
+    """
+    n = len(phi)
+    size = 2 * len(near) + 1
+    target = np.empty(size, np.intp)
+    sense = np.empty(size, np.int8)
+    arrive = np.empty(size)
+    leave = np.empty(size)
+    cost = np.empty(size)
+    keys = np.empty(size)
+    tu = np.empty((size, 2))
+    tv = np.empty((size, 2))
+    on_arc = node < n
+    cux, cuy = pos[node, 0], pos[node, 1]
+    ru = s * radius
+    ix = iy = ox = oy = 0.0
+    if on_arc:
+        ix, iy, ox, oy = n_in[node, 0], n_in[node, 1], n_out[node, 0], n_out[node, 1]
+    m = 0
+    for c in range(size):
+        if c == size - 1:
+            t, sv, slot = n + 1, 0.0, 2 * n
+        else:
+            i = c % len(near)
+            if senses and not (plus[i] if c < len(near) else minus[i]):
+                continue
+            t = near[i]
+            sv, slot = (1.0, t) if c < len(near) else (-1.0, t + n)
+        if t == node:
+            continue
+        rv = sv * radius
+        cvx, cvy = pos[t, 0], pos[t, 1]
+        dx, dy = cvx - cux, cvy - cuy
+        w = rv - ru
+        dd = dx * dx + dy * dy
+        l2 = dd - w * w
+        if not (l2 > 0.0 and dd > 0.0):
+            continue
+        length = math.sqrt(l2)
+        ux = (length * dx - w * dy) / dd
+        uy = (length * dy + w * dx) / dd
+        out = 0.0
+        if on_arc:  # leave within the free part of this arc, no earlier than the arrival
+            nux, nuy = -s * uy, s * ux
+            if s > 0:
+                pu = math.atan2(nux * iy - nuy * ix, nux * ix + nuy * iy)
+            else:
+                pu = math.atan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
+            if not (pu >= a - ANGLE_TOL and pu <= hi + ANGLE_TOL):
+                continue
+            out = min(max(pu, a), max(hi, a))
+        at = 0.0
+        if t < n:  # arrive within the target's arc
+            nvx, nvy = sv * -uy, sv * ux
+            if sv > 0:
+                pv = math.atan2(nvx * n_in[t, 1] - nvy * n_in[t, 0], nvx * n_in[t, 0] + nvy * n_in[t, 1])
+            else:
+                pv = math.atan2(n_out[t, 0] * nvy - n_out[t, 1] * nvx, n_out[t, 0] * nvx + n_out[t, 1] * nvy)
+            if not (pv >= -ANGLE_TOL and pv <= phi[t] + ANGLE_TOL):
+                continue
+            at = min(max(pv, 0.0), phi[t])
+        total = g + radius * (out - a) + length
+        if t < n:  # dominated by the first arrival on the same free part of the target's arc
+            fa = first_a[slot]
+            if (
+                fa <= at + ANGLE_TOL
+                and at <= first_hi[slot] + ANGLE_TOL
+                and first_g[slot] + radius * max(at - fa, 0.0) <= total + tol
+            ):
+                continue
+        target[m], sense[m], arrive[m], leave[m], cost[m] = t, sv, at, out, total
+        tu[m, 0], tu[m, 1] = cux + ru * -uy, cuy + ru * ux
+        tv[m, 0], tv[m, 1] = cvx + rv * -uy, cvy + rv * ux
+        keys[m] = total + math.hypot(tv[m, 0] - gx, tv[m, 1] - gy)
+        m += 1
+    order = np.argsort(keys[:m], kind="mergesort")
+    return (target[order], sense[order], arrive[order], leave[order], cost[order], keys[order], tu[order],
+            tv[order])  # fmt: skip
+
+
+@compiled
+def _clear(tu, tv, todo, cx, cy, radius, tol, seals, chunk_order, chunk_dist, chunk_box, chunk_start,
+           chunk_stop, vertex, nxt, vertex_entity):  # fmt: skip
+    """CLEAR or BLOCKED for each tangent tu[k] -> tv[k], k in ``todo`` (all within ``radius`` of (cx, cy)),
+    and for each one that an edge blocks, that edge's entity (else -1).
+
+    A tangent is blocked if it crosses or touches (within ``tol``) one of the ``seals``, or if it comes
+    closer than ``radius - tol`` to an edge of the chunks ``chunk_order`` (at box distances
+    ``chunk_dist`` from the centre, ascending) within its reach: none beyond its far end's distance
+    + 2 radius + tol can. Chunks are met nearest first, and a tangent stops at its first blocking edge.
+    An (edge, tangent) pair is measured only when neither lies wholly beyond the limit on one side of
+    the other's line and they do not properly cross (four orientation tests settle those); a chunk's
+    edges only when its box is within radius + tol of the tangent's and of its line, within radius +
+    2 tol (a long diagonal tangent's box holds many chunks far from it).
+    """
+    status = np.full(len(todo), CLEAR, np.int8)
+    blocker = np.full(len(todo), -1, np.intp)
+    limit = radius - tol
+    grow = radius + tol
+    for k in range(len(todo)):
+        ax, ay, bx, by = tu[todo[k], 0], tu[todo[k], 1], tv[todo[k], 0], tv[todo[k], 1]
+        ux, uy = bx - ax, by - ay
+        length = math.hypot(ux, uy)
+        band_ab = tol * length
+        for j in range(len(seals)):
+            px, py, qx, qy = seals[j, 0, 0], seals[j, 0, 1], seals[j, 1, 0], seals[j, 1, 1]
+            o1 = ux * (py - ay) - uy * (px - ax)
+            o2 = ux * (qy - ay) - uy * (qx - ax)
+            vx, vy = qx - px, qy - py
+            o3 = vx * (ay - py) - vy * (ax - px)
+            o4 = vx * (by - py) - vy * (bx - px)
+            band_pq = tol * math.hypot(vx, vy)
+            ab = min(o1, o2) <= band_ab and max(o1, o2) >= -band_ab
+            if ab and min(o3, o4) <= band_pq and max(o3, o4) >= -band_pq:
+                status[k] = BLOCKED
+                break
+        reach = math.hypot(bx - cx, by - cy) + 2.0 * radius + tol
+        lo_x, hi_x = min(ax, bx) - grow, max(ax, bx) + grow
+        lo_y, hi_y = min(ay, by) - grow, max(ay, by) + grow
+        band_u = limit * length
+        side = (grow + tol) * length
+        j = 0
+        while status[k] == CLEAR and j < len(chunk_order) and chunk_dist[j] <= reach:
+            c = chunk_order[j]
+            j += 1
+            x0, y0, x1, y1 = chunk_box[c, 0], chunk_box[c, 1], chunk_box[c, 2], chunk_box[c, 3]
+            if x0 > hi_x or y0 > hi_y or x1 < lo_x or y1 < lo_y:
+                continue
+            # the cross product with the tangent, linear over the box, is largest and least at corners
+            most = ux * ((y1 if ux > 0.0 else y0) - ay) - uy * ((x1 if uy < 0.0 else x0) - ax)
+            least = ux * ((y0 if ux > 0.0 else y1) - ay) - uy * ((x0 if uy < 0.0 else x1) - ax)
+            if least > side or most < -side:
+                continue
+            for e in range(chunk_start[c], chunk_stop[c]):
+                px, py, qx, qy = vertex[e, 0], vertex[e, 1], nxt[e, 0], nxt[e, 1]
+                o1 = ux * (py - ay) - uy * (px - ax)
+                o2 = ux * (qy - ay) - uy * (qx - ax)
+                if (o1 > band_u and o2 > band_u) or (o1 < -band_u and o2 < -band_u):
+                    continue
+                vx, vy = qx - px, qy - py
+                o3 = vx * (ay - py) - vy * (ax - px)
+                o4 = vx * (by - py) - vy * (bx - px)
+                band_v = limit * math.hypot(vx, vy)
+                if (o3 > band_v and o4 > band_v) or (o3 < -band_v and o4 < -band_v):
+                    continue
+                close = o1 * o2 < 0.0 and o3 * o4 < 0.0  # a proper crossing; else the distance
+                for end in range(0 if close else 4):  # of each end from the other segment
+                    x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
+                    if end % 2:
+                        x, y = (bx, by) if end == 1 else (qx, qy)
+                    dd = dx * dx + dy * dy
+                    t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
+                    close = math.hypot(x - (sx + t * dx), y - (sy + t * dy)) < limit
+                    if close:
+                        break
+                if close:
+                    status[k] = BLOCKED
+                    blocker[k] = vertex_entity[e]
+                    break
+    return status, blocker
 
 
 def _next_open(status: np.ndarray, k: int) -> int:
     """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
     rest = np.flatnonzero(status[k:] != BLOCKED)
     return k + int(rest[0]) if len(rest) else len(status)
-
-
-def _crosses(a, b, p, q, tol: float) -> np.ndarray:
-    """True where segment a-b meets segment p-q (touching included, within ``tol``)."""
-    o1 = (b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0])
-    o2 = (b[..., 0] - a[..., 0]) * (q[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (q[..., 0] - a[..., 0])
-    o3 = (q[..., 0] - p[..., 0]) * (a[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (a[..., 0] - p[..., 0])
-    o4 = (q[..., 0] - p[..., 0]) * (b[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (b[..., 0] - p[..., 0])
-    band_ab = tol * np.hypot(b[..., 0] - a[..., 0], b[..., 1] - a[..., 1])
-    band_pq = tol * np.hypot(q[..., 0] - p[..., 0], q[..., 1] - p[..., 1])
-    return (
-        (np.minimum(o1, o2) <= band_ab)
-        & (np.maximum(o1, o2) >= -band_ab)
-        & (np.minimum(o3, o4) <= band_pq)
-        & (np.maximum(o3, o4) >= -band_pq)
-    )
-
-
-def _stage(
-    active: Active, radius: float, a: np.ndarray, b: np.ndarray, chunks: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """True for each segment a[k]-b[k] that comes closer than ``radius`` to an edge of the chunks, and
-    that edge's entity."""
-    tol = active.tol
-    grow = radius + tol
-    reach = np.concatenate([np.maximum(a, b), -np.minimum(a, b)], axis=1) + grow
-    seg, edges = active.edge_pairs(reach, chunks, a, b, grow + tol)
-    blocked = np.zeros(len(a), dtype=bool)
-    by = np.full(len(a), -1, dtype=np.intp)
-    if not len(seg):
-        return blocked, by
-    scene = active.scene
-    too_close = closer_than(a[seg], b[seg], scene.vertex[edges], scene.next[edges], radius - tol)
-    blocked[seg[too_close]] = True
-    by[seg[too_close]] = scene.vertex_entity[edges[too_close]]
-    return blocked, by
 
 
 def shortest_arc_path(
@@ -233,16 +353,8 @@ def shortest_arc_path(
     n_in, n_out, phi = corner_frame(scene.vertex[nodes], scene.prev[nodes], scene.next[nodes])
     theta_in = np.arctan2(n_in[:, 1], n_in[:, 0])
     theta_out = np.arctan2(n_out[:, 1], n_out[:, 0])
-    # candidate targets: every corner in both senses, then the goal
-    target = np.concatenate([np.arange(n), np.arange(n), [g_id]])
-    sense = np.concatenate([np.ones(n), -np.ones(n), [0.0]])
-    sense8 = sense.astype(np.int8)
-    target_pos = pos[target]
-    target_r = sense * radius
-    tin = np.concatenate([n_in, n_in, [[1.0, 0.0]]])
-    tout = np.concatenate([n_out, n_out, [[1.0, 0.0]]])
-    tphi = np.concatenate([phi, phi, [0.0]])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
+    live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
     every = np.arange(n)
     barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
@@ -255,7 +367,9 @@ def shortest_arc_path(
     st_points: list[tuple[np.ndarray, np.ndarray]] = []
     st_until: list[float] = []  # the last progress at which a tangent may leave this state
     arrivals: dict[tuple[int, int], list[tuple[float, float, float]]] = {}  # (node, sense) -> (a, g, hi)
-    first_a = np.full(2 * n + 1, np.nan)  # the last slot stands for the goal, never settled
+    # the first arrival on each corner's arc with the ring, then against it (slots c and c + n); the last
+    # slot stands for the goal, never settled
+    first_a = np.full(2 * n + 1, np.nan)
     first_g = np.full(2 * n + 1, np.nan)
     first_hi = np.full(2 * n + 1, np.nan)
     queues: list[_Queue] = []
@@ -301,23 +415,6 @@ def shortest_arc_path(
         out[corner] = 2 * nodes[tgt[corner]] + (sv[corner] > 0)
         return out
 
-    def _facing(node: int, s: int, a: float, hi: float) -> np.ndarray:
-        """Corners whose tangent from this arc can leave within progress [a, hi]: the normal towards a
-        target's centre turns by at most asin(2r / distance) to become the tangent's normal.
-
-        That normal, s * left(d) for d the centre-to-centre vector, lies within w + asin(2r / |d|) of
-        the normal at the middle of [a, hi], w being half its width; the cosine of that angle times
-        |d| is cos(w) sqrt(|d|^2 - 4r^2) - 2r sin(w), so the test needs no angles per corner (and
-        keeps a corner FACING_SLACK radians beyond, as well as every corner within 2r).
-        """
-        dx, dy = corner_x - pos[node, 0], corner_y - pos[node, 1]
-        half = (hi - a) / 2.0
-        mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
-        along = s * (dx * math.sin(mid) - dy * math.cos(mid))  # s * left(d) . the middle normal
-        root = np.sqrt(np.maximum(dx * dx + dy * dy - 4.0 * radius * radius, 0.0))
-        least = math.cos(half) * root - 2.0 * radius * math.sin(half) - FACING_SLACK * (root + 2.0 * radius)
-        return np.flatnonzero((along >= least) | (root == 0.0))
-
     def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(pos[node])
@@ -332,19 +429,26 @@ def shortest_arc_path(
         ends = pos[corners]
         return in_envelope(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
 
-    def candidates(state: int) -> tuple[np.ndarray, bool]:
-        """The targets of a state: the corners its arc faces, in the senses whose arc the tangent can
-        meet, and the goal; and whether they met the shadows already (many corners do here, where it
-        spares their tangents; a few after the tangents' own tests, which leave fewer)."""
+    def candidates(state: int) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray, bool]:
+        """The corners a state's arc faces (all from the start), whether they met the shadows already
+        (many corners do here, where it spares their tangents; a few after the tangents' own tests,
+        which leave fewer) and, for more than ARRIVING_AFTER of them, the senses whose arc a tangent
+        can meet (``arriving``) and True."""
         node = st_node[state]
-        near = every if node >= n else _facing(node, st_sense[state], st_arrive[state], st_until[state])
+        near = every
+        if node < n:
+            # a tangent leaves within [a, hi] of the arc: its normal is within half that of the middle
+            s, a, hi = st_sense[state], st_arrive[state], st_until[state]
+            mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
+            cx, cy = pos[node, 0], pos[node, 1]
+            near = _facing(corner_x, corner_y, cx, cy, float(s), mid, (hi - a) / 2.0, radius)
         early = len(near) > EARLY_SHADOWS
         if early:
             near = near[~hidden(node, near)]
         if len(near) <= ARRIVING_AFTER:
-            return np.concatenate([near, near + n, [2 * n]]), early
+            return near, early, _NO_MASK, _NO_MASK, False
         plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
-        return np.concatenate([near[plus], near[minus] + n, [2 * n]]), early
+        return near, early, plus, minus, True
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
@@ -366,59 +470,24 @@ def shortest_arc_path(
 
     def expand(state: int) -> None:
         """Queue the tangents leaving a state, in key order."""
-        sel, early = candidates(state)
-        if not len(sel):
+        near, early, plus, minus, senses = candidates(state)
+        node = st_node[state]
+        target, sense, arrive, leave, cost, keys, tu, tv = _leaving(
+            near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g, first_hi, node,
+            float(st_sense[state]), st_arrive[state], st_until[state], st_cost[state], radius, tol,
+            goal[0], goal[1],
+        )  # fmt: skip
+        if not early and len(target) > SHADOWS_AFTER:
+            seen = ~hidden(node, target)
+            target, sense, arrive, leave, cost, keys, tu, tv = (
+                x[seen] for x in (target, sense, arrive, leave, cost, keys, tu, tv)
+            )
+        if not len(target):
             return
-        node, s, a, g = st_node[state], st_sense[state], st_arrive[state], st_cost[state]
-        cu = pos[node]
-        tgt, sv = target[sel], sense[sel]
-        ok, d, length, tu, tv = tangents(cu, s * radius, target_pos[sel], target_r[sel])
-        ok &= tgt != node
-        leave_at = np.zeros(len(sel))
-        if node < n:
-            # leave within the free part of this arc, no earlier than the arrival
-            hi = st_until[state]
-            nux, nuy = -s * d[:, 1], s * d[:, 0]
-            ix, iy, ox, oy = n_in[node, 0], n_in[node, 1], n_out[node, 0], n_out[node, 1]
-            if s > 0:
-                pu = np.arctan2(nux * iy - nuy * ix, nux * ix + nuy * iy)
-            else:
-                pu = np.arctan2(ox * nuy - oy * nux, ox * nux + oy * nuy)
-            ok &= (pu >= a - ANGLE_TOL) & (pu <= hi + ANGLE_TOL)
-            leave_at = np.clip(pu, a, max(hi, a))
-        # arrive within the target's arc (measured for the tangents that leave in time only)
-        j = np.flatnonzero(ok)  # local to sel
-        sj, tgt, sv = sel[j], tgt[j], sv[j]
-        at = tgt < n
-        nv = sv[:, None] * np.column_stack([-d[j, 1], d[j, 0]])
-        pv = progress(nv, tin[sj], tout[sj], sv)
-        lim = tphi[sj]
-        ok = ~at | ((pv >= -ANGLE_TOL) & (pv <= lim + ANGLE_TOL))
-        arrive = np.where(at, np.clip(pv, 0.0, lim), 0.0)
-        cost = g + radius * (leave_at[j] - a) + length[j]
-        # dominated by the first arrival on the same free part of the target's arc
-        slot = np.where(at, np.where(sv > 0, tgt, tgt + n), 2 * n)
-        fa, fg, fh = first_a[slot], first_g[slot], first_hi[slot]
-        beaten = (fa <= arrive + ANGLE_TOL) & (arrive <= fh + ANGLE_TOL)
-        beaten &= fg + radius * np.maximum(arrive - fa, 0.0) <= cost + tol
-        keep = np.flatnonzero(ok & ~(beaten & at))
-        if not len(keep):
-            return
-        k = j[keep]  # local to sel
-        ids, arrive, cost = sel[k], arrive[keep], cost[keep]
-        if not early and len(ids) > SHADOWS_AFTER:
-            seen = ~hidden(node, target[ids])
-            k, ids, arrive, cost = k[seen], ids[seen], arrive[seen], cost[seen]
-            if not len(ids):
-                return
         chunk_order, chunk_dist = chunks_of(node)
-        keys = cost + np.hypot(tv[k, 0] - goal[0], tv[k, 1] - goal[1])
-        order = np.argsort(keys, kind="stable")
-        ids, k = ids[order], k[order]  # the queue in key order
         queue = _Queue(
-            state, keys=keys[order], target=target[ids], sense=sense8[ids], arrive=arrive[order],
-            leave=leave_at[k], cost=cost[order], tu=tu[k], tv=tv[k], chunk_order=chunk_order,
-            chunk_dist=chunk_dist,
+            state, keys=keys, target=target, sense=sense, arrive=arrive, leave=leave, cost=cost, tu=tu, tv=tv,
+            chunk_order=chunk_order, chunk_dist=chunk_dist,
         )  # fmt: skip
         queues.append(queue)
         heapq.heappush(heap, (float(queue.keys[0]), next(counter), len(queues) - 1, 0))
@@ -449,12 +518,11 @@ def shortest_arc_path(
             node = st_node[state]
 
             def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                blocker = np.empty(len(sel), dtype=np.intp)
-                found = clear(
-                    active, seals, radius, queue.tu[idx[sel]], queue.tv[idx[sel]], pos[node],
-                    queue.chunk_order, queue.chunk_dist, blocker,
+                return _clear(
+                    queue.tu, queue.tv, idx[sel], pos[node, 0], pos[node, 1], radius, tol, live,
+                    queue.chunk_order, queue.chunk_dist, active.chunk_box, active.chunk_start,
+                    active.chunk_stop, scene.vertex, scene.next, scene.vertex_entity,
                 )  # fmt: skip
-                return found, blocker
 
             ends = _keys(queue.target[idx], queue.sense[idx])
             queue.status[idx] = answer(memo, _key(node, st_sense[state]), ends, test)

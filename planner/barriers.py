@@ -12,10 +12,12 @@ that bound the last part of every path) and from the start (the first part).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from planner.jit import compiled
 from planner.visibility import Active
 
 BARRIERS = 8  # chords from the obstacles seen widest from the goal, and as many from the start
@@ -34,24 +36,31 @@ class Barriers:
 
     def bound(self, x: np.ndarray) -> np.ndarray:
         """For each row of x: a lower bound of the shortest path from there to the goal."""
-        seen = self._open(x, self.ends)
-        via = np.hypot(x[:, None, 0] - self.ends[None, :, 0], x[:, None, 1] - self.ends[None, :, 1])
-        return np.where(seen, via + self.to_goal, np.inf).min(axis=1)
+        return (_legs(x, self.ends, self.p, self.q) + self.to_goal).min(axis=1)
 
-    def _open(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(len(a), len(b)): True where segment a[i]-b[j] properly crosses no chord."""
-        if not len(self.p):
-            return np.ones((len(a), len(b)), dtype=bool)
-        ax, ay = a[:, None, None, 0], a[:, None, None, 1]
-        bx, by = b[None, :, None, 0], b[None, :, None, 1]
-        px, py, qx, qy = self.p[:, 0], self.p[:, 1], self.q[:, 0], self.q[:, 1]
-        ux, uy = bx - ax, by - ay
-        o1 = ux * (py - ay) - uy * (px - ax)
-        o2 = ux * (qy - ay) - uy * (qx - ax)
-        vx, vy = qx - px, qy - py
-        o3 = vx * (ay - py) - vy * (ax - px)
-        o4 = vx * (by - py) - vy * (bx - px)
-        return ~((o1 * o2 < 0.0) & (o3 * o4 < 0.0)).any(axis=2)
+
+@compiled
+def _legs(a, b, p, q):
+    """(len(a), len(b)): the length of segment a[i]-b[j], or inf where it properly crosses a chord
+    p[k]-q[k]."""
+    out = np.empty((len(a), len(b)))
+    for i in range(len(a)):
+        ax, ay = a[i, 0], a[i, 1]
+        for j in range(len(b)):
+            bx, by = b[j, 0], b[j, 1]
+            ux, uy = bx - ax, by - ay
+            out[i, j] = math.hypot(ax - bx, ay - by)
+            for k in range(len(p)):
+                px, py, qx, qy = p[k, 0], p[k, 1], q[k, 0], q[k, 1]
+                o1 = ux * (py - ay) - uy * (px - ax)
+                o2 = ux * (qy - ay) - uy * (qx - ax)
+                vx, vy = qx - px, qy - py
+                o3 = vx * (ay - py) - vy * (ax - px)
+                o4 = vx * (by - py) - vy * (bx - px)
+                if o1 * o2 < 0.0 and o3 * o4 < 0.0:
+                    out[i, j] = math.inf
+                    break
+    return out
 
 
 def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: float) -> Barriers:
@@ -62,10 +71,7 @@ def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: f
     p_start, q_start = _chords(active, start, radius, BARRIERS)
     p, q = np.concatenate([p_goal, p_start]), np.concatenate([q_goal, q_start])
     ends = np.concatenate([p, q, goal[None, :]])
-    chords = Barriers(p, q, ends, np.zeros(len(ends)))
-    seen = chords._open(ends, ends)
-    step = np.hypot(ends[:, None, 0] - ends[None, :, 0], ends[:, None, 1] - ends[None, :, 1])
-    step = np.where(seen, step, np.inf)
+    step = _legs(ends, ends, p, q)
     # shortest distances to the goal over the ends: min-plus relaxation until nothing changes (a path
     # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes)
     dist = step[:, -1].copy()
