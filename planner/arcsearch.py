@@ -75,8 +75,8 @@ class ArcPath:
 class _Queue:
     """The candidate tangents leaving one state, in key order, with their cached clearance."""
 
-    __slots__ = ("arrive", "batch", "bounded", "chunk_dist", "chunk_order", "cost", "keys", "leave", "sense",
-                 "state", "status", "target", "tu", "tv")  # fmt: skip
+    __slots__ = ("arrive", "batch", "bounded", "cost", "ends", "keys", "leave", "sense", "state", "status",
+                 "target", "tu", "tv")  # fmt: skip
 
     def __init__(self, state: int, **arrays: np.ndarray) -> None:
         for name, values in arrays.items():
@@ -151,8 +151,8 @@ def _facing(xs, ys, cx, cy, s, mid, half, radius):
 
 
 @compiled
-def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g, first_hi, node, s, a, hi,
-             g, radius, tol, gx, gy):  # fmt: skip
+def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node, s, a,
+             hi, g, radius, tol, gx, gy):  # fmt: skip
     """The tangents a state (``node``'s arc in sense s, met at progress a at cost g, left no later than
     hi) queues, in key order: to the corners ``near`` with the ring (where ``plus``, if ``senses``),
     against it (where ``minus``), then to the goal (pos[len(phi) + 1]).
@@ -162,13 +162,15 @@ def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g,
     its points are c + r left(u). It is kept if it leaves within [a, hi] (ANGLE_TOL either side, on a
     corner's arc), meets the target's arc within [0, phi] (as much) and no first arrival on the same
     free part of the target's arc reaches its arrival hugging the arc at no more cost (plus ``tol``).
-    Returns the targets, senses, arrival and leave progress, cost, key (cost + the straight line to
-    (gx, gy)) and both tangent points of each, sorted by key (stable).
+    Returns the targets, senses, memo keys (``arc_key`` of ``nodes``' vertex, -1 for the goal), arrival
+    and leave progress, cost, key (cost + the straight line to (gx, gy)) and both tangent points of each,
+    sorted by key (stable).
     """
     n = len(phi)
     size = 2 * len(near) + 1
     target = np.empty(size, np.intp)
     sense = np.empty(size, np.int8)
+    ends = np.empty(size, np.intp)
     arrive = np.empty(size)
     leave = np.empty(size)
     cost = np.empty(size)
@@ -234,13 +236,14 @@ def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g,
             ):
                 continue
         target[m], sense[m], arrive[m], leave[m], cost[m] = t, sv, at, out, total
+        ends[m] = 2 * nodes[t] + (sv > 0) if t < n else -1
         tu[m, 0], tu[m, 1] = cux + ru * -uy, cuy + ru * ux
         tv[m, 0], tv[m, 1] = cvx + rv * -uy, cvy + rv * ux
         keys[m] = total + math.hypot(tv[m, 0] - gx, tv[m, 1] - gy)
         m += 1
     order = np.argsort(keys[:m], kind="mergesort")
-    return (target[order], sense[order], arrive[order], leave[order], cost[order], keys[order], tu[order],
-            tv[order])  # fmt: skip
+    return (target[order], sense[order], ends[order], arrive[order], leave[order], cost[order], keys[order],
+            tu[order], tv[order])  # fmt: skip
 
 
 @compiled
@@ -409,12 +412,6 @@ def shortest_arc_path(
     def _key(node: int, s: int) -> int:
         return arc_key(int(nodes[node]), s) if node < n else -1
 
-    def _keys(tgt: np.ndarray, sv: np.ndarray) -> np.ndarray:
-        corner = tgt < n
-        out = np.full(len(tgt), -1, dtype=np.intp)
-        out[corner] = 2 * nodes[tgt[corner]] + (sv[corner] > 0)
-        return out
-
     def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
         if node not in chunks:
             chunks[node] = active.chunks_by_distance(pos[node])
@@ -472,22 +469,20 @@ def shortest_arc_path(
         """Queue the tangents leaving a state, in key order."""
         near, early, plus, minus, senses = candidates(state)
         node = st_node[state]
-        target, sense, arrive, leave, cost, keys, tu, tv = _leaving(
-            near, senses, plus, minus, pos, n_in, n_out, phi, first_a, first_g, first_hi, node,
+        found = _leaving(
+            near, senses, plus, minus, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node,
             float(st_sense[state]), st_arrive[state], st_until[state], st_cost[state], radius, tol,
             goal[0], goal[1],
         )  # fmt: skip
-        if not early and len(target) > SHADOWS_AFTER:
-            seen = ~hidden(node, target)
-            target, sense, arrive, leave, cost, keys, tu, tv = (
-                x[seen] for x in (target, sense, arrive, leave, cost, keys, tu, tv)
-            )
-        if not len(target):
+        if not early and len(found[0]) > SHADOWS_AFTER:
+            seen = ~hidden(node, found[0])
+            found = tuple(x[seen] for x in found)
+        if not len(found[0]):
             return
-        chunk_order, chunk_dist = chunks_of(node)
+        target, sense, ends, arrive, leave, cost, keys, tu, tv = found
         queue = _Queue(
-            state, keys=keys, target=target, sense=sense, arrive=arrive, leave=leave, cost=cost, tu=tu, tv=tv,
-            chunk_order=chunk_order, chunk_dist=chunk_dist,
+            state, keys=keys, target=target, sense=sense, ends=ends, arrive=arrive, leave=leave, cost=cost,
+            tu=tu, tv=tv,
         )  # fmt: skip
         queues.append(queue)
         heapq.heappush(heap, (float(queue.keys[0]), next(counter), len(queues) - 1, 0))
@@ -504,10 +499,9 @@ def shortest_arc_path(
             if len(st_node) < BARRIERS_AFTER:
                 return float(queue.keys[k])
             barriers.append(goal_barriers(active, start, goal, radius).bound)
-        if np.isnan(queue.bounded[k]):
-            idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
-            idx = idx[np.isnan(queue.bounded[idx])]
-            queue.bounded[idx] = np.maximum(queue.keys[idx], queue.cost[idx] + barriers[0](queue.tv[idx]))
+        if math.isnan(queue.bounded[k]):  # the batch from k (any bounded already get the same again)
+            part = slice(k, min(k + queue.batch, len(queue.keys)))
+            queue.bounded[part] = np.maximum(queue.keys[part], queue.cost[part] + barriers[0](queue.tv[part]))
         return float(queue.bounded[k])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
@@ -518,14 +512,14 @@ def shortest_arc_path(
             node = st_node[state]
 
             def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                chunk_order, chunk_dist = chunks_of(node)
                 return _clear(
-                    queue.tu, queue.tv, idx[sel], pos[node, 0], pos[node, 1], radius, tol, live,
-                    queue.chunk_order, queue.chunk_dist, active.chunk_box, active.chunk_start,
-                    active.chunk_stop, scene.vertex, scene.next, scene.vertex_entity,
+                    queue.tu, queue.tv, idx[sel], pos[node, 0], pos[node, 1], radius, tol, live, chunk_order,
+                    chunk_dist, active.chunk_box, active.chunk_start, active.chunk_stop, scene.vertex,
+                    scene.next, scene.vertex_entity,
                 )  # fmt: skip
 
-            ends = _keys(queue.target[idx], queue.sense[idx])
-            queue.status[idx] = answer(memo, _key(node, st_sense[state]), ends, test)
+            queue.status[idx] = answer(memo, _key(node, st_sense[state]), queue.ends[idx], test)
         return int(queue.status[k])
 
     def trace(state: int, leave: float, last: tuple[np.ndarray, np.ndarray], total: float) -> ArcPath:

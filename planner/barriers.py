@@ -36,20 +36,24 @@ class Barriers:
 
     def bound(self, x: np.ndarray) -> np.ndarray:
         """For each row of x: a lower bound of the shortest path from there to the goal."""
-        return (_legs(x, self.ends, self.p, self.q) + self.to_goal).min(axis=1)
+        return _via(x, self.ends, self.p, self.q, self.to_goal)
 
 
 @compiled
-def _legs(a, b, p, q):
-    """(len(a), len(b)): the length of segment a[i]-b[j], or inf where it properly crosses a chord
-    p[k]-q[k]."""
-    out = np.empty((len(a), len(b)))
+def _via(a, ends, p, q, to):
+    """For each row of a: the least |a[i] - ends[j]| + to[j] over the ends whose segment from a[i]
+    properly crosses no chord p[k]-q[k] (inf if none). An end that would not improve on the least so
+    far is not tested against the chords."""
+    out = np.full(len(a), np.inf)
     for i in range(len(a)):
         ax, ay = a[i, 0], a[i, 1]
-        for j in range(len(b)):
-            bx, by = b[j, 0], b[j, 1]
+        for j in range(len(ends)):
+            bx, by = ends[j, 0], ends[j, 1]
+            total = math.hypot(ax - bx, ay - by) + to[j]
+            if not total < out[i]:
+                continue
             ux, uy = bx - ax, by - ay
-            out[i, j] = math.hypot(ax - bx, ay - by)
+            crossed = False
             for k in range(len(p)):
                 px, py, qx, qy = p[k, 0], p[k, 1], q[k, 0], q[k, 1]
                 o1 = ux * (py - ay) - uy * (px - ax)
@@ -58,8 +62,10 @@ def _legs(a, b, p, q):
                 o3 = vx * (ay - py) - vy * (ax - px)
                 o4 = vx * (by - py) - vy * (bx - px)
                 if o1 * o2 < 0.0 and o3 * o4 < 0.0:
-                    out[i, j] = math.inf
+                    crossed = True
                     break
+            if not crossed:
+                out[i] = total
     return out
 
 
@@ -71,13 +77,14 @@ def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: f
     p_start, q_start = _chords(active, start, radius, BARRIERS)
     p, q = np.concatenate([p_goal, p_start]), np.concatenate([q_goal, q_start])
     ends = np.concatenate([p, q, goal[None, :]])
-    step = _legs(ends, ends, p, q)
     # shortest distances to the goal over the ends: min-plus relaxation until nothing changes (a path
-    # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes)
-    dist = step[:, -1].copy()
-    dist[-1] = 0.0
+    # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes); each round
+    # keeps what it has, each end reaching itself at no length
+    direct = np.full(len(ends), np.inf)
+    direct[-1] = 0.0
+    dist = _via(ends, ends, p, q, direct)
     for _ in range(len(ends)):
-        better = np.minimum(dist, (step + dist[None, :]).min(axis=1))
+        better = _via(ends, ends, p, q, dist)
         if np.array_equal(better, dist):
             break
         dist = better
