@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 
 from planner.geometry import cross
+from planner.jit import compiled
 
 ANGLE_TOL = 1e-9  # radians: a tangent this far outside its arc still touches it
 MAX_STEP = math.pi / 2.0  # largest angle one circumscribing vertex covers
@@ -92,20 +93,28 @@ def _point_segment(px: np.ndarray, py: np.ndarray, ax, ay, bx, by) -> np.ndarray
     return np.hypot(px - (ax + t * ux), py - (ay + t * uy))
 
 
-def segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Distance between segments a-b and p-q (rows broadcast): 0 where they cross or touch."""
-    ax, ay, bx, by = a[..., 0], a[..., 1], b[..., 0], b[..., 1]
-    px, py, qx, qy = p[..., 0], p[..., 1], q[..., 0], q[..., 1]
-    dist = np.minimum(
-        np.minimum(_point_segment(ax, ay, px, py, qx, qy), _point_segment(bx, by, px, py, qx, qy)),
-        np.minimum(_point_segment(px, py, ax, ay, bx, by), _point_segment(qx, qy, ax, ay, bx, by)),
-    )
-    o1 = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
-    o2 = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
-    o3 = (qx - px) * (ay - py) - (qy - py) * (ax - px)
-    o4 = (qx - px) * (by - py) - (qy - py) * (bx - px)
-    crossing = (o1 * o2 < 0.0) & (o3 * o4 < 0.0)
-    return np.where(crossing, 0.0, dist)
+@compiled
+def segment_distance(a, b, p, q):
+    """Distance between segments a[k]-b[k] and p[k]-q[k]: 0 where they cross, else the least distance of
+    an end of one from the other."""
+    out = np.empty(len(a))
+    for k in range(len(a)):
+        ax, ay, bx, by = a[k, 0], a[k, 1], b[k, 0], b[k, 1]
+        px, py, qx, qy = p[k, 0], p[k, 1], q[k, 0], q[k, 1]
+        ux, uy, vx, vy = bx - ax, by - ay, qx - px, qy - py
+        o1 = ux * (py - ay) - uy * (px - ax)
+        o2 = ux * (qy - ay) - uy * (qx - ax)
+        o3 = vx * (ay - py) - vy * (ax - px)
+        o4 = vx * (by - py) - vy * (bx - px)
+        out[k] = 0.0 if o1 * o2 < 0.0 and o3 * o4 < 0.0 else math.inf
+        for end in range(4 if out[k] > 0.0 else 0):
+            x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
+            if end % 2:
+                x, y = (bx, by) if end == 1 else (qx, qy)
+            dd = dx * dx + dy * dy
+            t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
+            out[k] = min(out[k], math.hypot(x - (sx + t * dx), y - (sy + t * dy)))
+    return out
 
 
 def _circle_hits(c: np.ndarray, r: float, pts: np.ndarray) -> np.ndarray:
@@ -258,22 +267,26 @@ def build_seals(scene_vertex: np.ndarray, nxt: np.ndarray, next_id: np.ndarray, 
     return Seals(coords, np.column_stack([vertex_entity[i], vertex_entity[j]]).astype(np.intp))
 
 
-def edge_pairs(
-    box_pairs: tuple[np.ndarray, np.ndarray], run_start: np.ndarray, run_stop: np.ndarray,
-    lo: np.ndarray, hi: np.ndarray, grow: float,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+@compiled
+def edge_pairs(box_pairs, run_start, run_stop, lo, hi, grow):
     """The edge pairs (i, j), i < j, whose boxes (corners ``lo``, ``hi`` per edge) come within ``grow``
     of each other in both axes, from the pairs (a, b), a <= b, of runs of consecutive edges
     (run_start[a] to run_stop[a]) whose boxes do: one box per run to index instead of one per edge."""
     a, b = box_pairs
-    na, nb = run_stop[a] - run_start[a], run_stop[b] - run_start[b]
-    size = na * nb
-    pair = np.repeat(np.arange(len(a)), size)
-    local = np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
-    i = run_start[a][pair] + local // nb[pair]
-    j = run_start[b][pair] + local % nb[pair]
-    near = (i < j) & (lo[j] <= hi[i] + grow).all(axis=1) & (lo[i] <= hi[j] + grow).all(axis=1)
-    return i[near], j[near]
+    size = 0
+    for k in range(len(a)):
+        size += (run_stop[a[k]] - run_start[a[k]]) * (run_stop[b[k]] - run_start[b[k]])
+    first = np.empty(size, np.intp)
+    second = np.empty(size, np.intp)
+    m = 0
+    for k in range(len(a)):
+        for i in range(run_start[a[k]], run_stop[a[k]]):
+            for j in range(max(run_start[b[k]], i + 1), run_stop[b[k]]):
+                near = lo[j, 0] <= hi[i, 0] + grow and lo[j, 1] <= hi[i, 1] + grow
+                if near and lo[i, 0] <= hi[j, 0] + grow and lo[i, 1] <= hi[j, 1] + grow:
+                    first[m], second[m] = i, j
+                    m += 1
+    return first[:m], second[:m]
 
 
 def circumscribe(

@@ -78,9 +78,11 @@ class _Queue:
     __slots__ = ("arrive", "batch", "bounded", "cost", "ends", "keys", "leave", "sense", "state", "status",
                  "target", "tu", "tv")  # fmt: skip
 
-    def __init__(self, state: int, **arrays: np.ndarray) -> None:
-        for name, values in arrays.items():
-            setattr(self, name, values)
+    def __init__(self, state: int, tangents: tuple[np.ndarray, ...]) -> None:
+        """``tangents``: the arrays ``_leaving`` returns (the targets, their senses and memo keys, the
+        arrival and leave progress, cost, key and tangent points)."""
+        self.target, self.sense, self.ends, self.arrive, self.leave = tangents[:5]
+        self.cost, self.keys, self.tu, self.tv = tangents[5:]
         self.state = state
         self.status = np.full(len(self.keys), UNKNOWN, dtype=np.int8)
         self.bounded = np.full(len(self.keys), np.nan)
@@ -479,13 +481,8 @@ def shortest_arc_path(
             found = tuple(x[seen] for x in found)
         if not len(found[0]):
             return
-        target, sense, ends, arrive, leave, cost, keys, tu, tv = found
-        queue = _Queue(
-            state, keys=keys, target=target, sense=sense, ends=ends, arrive=arrive, leave=leave, cost=cost,
-            tu=tu, tv=tv,
-        )  # fmt: skip
-        queues.append(queue)
-        heapq.heappush(heap, (float(queue.keys[0]), next(counter), len(queues) - 1, 0))
+        queues.append(_Queue(state, found))
+        heapq.heappush(heap, (float(found[6][0]), next(counter), len(queues) - 1, 0))
 
     def key_of(queue: _Queue, k: int) -> float:
         """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
