@@ -100,34 +100,44 @@ def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple
     empty = np.zeros((0, 2))
     if not len(ents) or r <= 0.0 or count <= 0:
         return empty, empty
-    verts, first, group = _ring_vertices(scene.entity_start[ents], scene.entity_stop[ents])
-    rel = scene.vertex[verts] - eye
-    dist = np.hypot(rel[:, 0], rel[:, 1])
-    # directions measured from each obstacle's first vertex (an obstacle spans less than half a turn)
-    base = np.arctan2(rel[first, 1], rel[first, 0])
-    turn = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - base[group])))
-    half = np.arcsin(np.minimum(1.0, r / np.maximum(dist, 1e-300)))
-    hi, lo = turn + half, turn - half
-    top, bottom = np.maximum.reduceat(hi, first), np.minimum.reduceat(lo, first)
-    fine = (np.minimum.reduceat(dist, first) > r) & (top - bottom < np.pi - 1e-6)
-    ends = []
-    for extreme, values in ((top, hi), (bottom, lo)):
-        at = np.flatnonzero(values == extreme[group])
-        _, once = np.unique(group[at], return_index=True)
-        vertex = at[once]  # per obstacle, the vertex whose margin circle the tangent touches
-        turn_to = base + extreme
-        reach = np.sqrt(np.maximum(dist[vertex] ** 2 - r * r, 0.0))
-        ends.append(eye + reach[:, None] * np.column_stack([np.cos(turn_to), np.sin(turn_to)]))
-    p, q = ends
-    width = np.where(fine & (np.hypot(*(q - p).T) > 0.0), top - bottom, -1.0)
+    p, q, width = _tangent_chords(
+        scene.vertex, scene.entity_start[ents], scene.entity_stop[ents], float(eye[0]), float(eye[1]), r
+    )
     pick = np.argsort(-width, kind="stable")[:count]
     pick = pick[width[pick] > 0.0]
     return p[pick], q[pick]
 
 
-def _ring_vertices(begin: np.ndarray, stop: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The vertex ids begin[k]..stop[k] of each entity in a row, where each entity's run starts in that
-    row, and the entity each belongs to."""
-    group = np.repeat(np.arange(len(begin)), stop - begin)
-    first = np.searchsorted(group, np.arange(len(begin)))
-    return begin[group] + np.arange(len(group)) - first[group], first, group
+@compiled
+def _tangent_chords(vertex, begin, stop, ex, ey, r):
+    """Per convex obstacle (vertices begin[k] to stop[k]), the ends of the chord between the tangent
+    points from (ex, ey) of the circles of radius r round its vertices (the widest either way, directions
+    measured from its first vertex's: an obstacle spans less than half a turn) and the angle it covers
+    (-1 where the eye is within r of a vertex, the angle is within 1e-6 of half a turn or more, or the
+    chord is a point)."""
+    count = len(begin)
+    p = np.empty((count, 2))
+    q = np.empty((count, 2))
+    width = np.empty(count)
+    for k in range(count):
+        base = math.atan2(vertex[begin[k], 1] - ey, vertex[begin[k], 0] - ex)
+        top, bottom, least = -math.inf, math.inf, math.inf
+        top_dist = bottom_dist = 0.0
+        for v in range(begin[k], stop[k]):
+            rx, ry = vertex[v, 0] - ex, vertex[v, 1] - ey
+            dist = math.hypot(rx, ry)
+            x = math.atan2(ry, rx) - base
+            turn = math.atan2(math.sin(x), math.cos(x))
+            half = math.asin(min(1.0, r / max(dist, 1e-300)))
+            if turn + half > top:  # the first vertex whose circle the tangent touches
+                top, top_dist = turn + half, dist
+            if turn - half < bottom:
+                bottom, bottom_dist = turn - half, dist
+            least = min(least, dist)
+        for end, extreme, dist in ((p, top, top_dist), (q, bottom, bottom_dist)):
+            reach = math.sqrt(max(dist * dist - r * r, 0.0))
+            end[k, 0] = ex + reach * math.cos(base + extreme)
+            end[k, 1] = ey + reach * math.sin(base + extreme)
+        fine = least > r and top - bottom < math.pi - 1e-6
+        width[k] = top - bottom if fine and math.hypot(q[k, 0] - p[k, 0], q[k, 1] - p[k, 1]) > 0.0 else -1.0
+    return p, q, width
