@@ -35,7 +35,7 @@ from planner.arcs import ANGLE_TOL, Seals, corner_frame, normal_angle
 from planner.barriers import goal_barriers
 from planner.jit import compiled
 from planner.memo import MemoView, answer
-from planner.visibility import Active, Envelope, in_envelope
+from planner.visibility import Active, Envelope
 
 FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
@@ -330,6 +330,18 @@ def _clear(tu, tv, todo, cx, cy, radius, tol, seals, chunk_order, chunk_dist, ch
     return status, blocker
 
 
+@compiled
+def _unhidden(breaks, far, pos, ids, cx, cy):
+    """False for each point pos[ids[k]] that the shadow envelope (``breaks``, ``far``) at (cx, cy)
+    hides, as ``visibility.in_envelope`` tells: between two breaks, an end farther than ``far``."""
+    out = np.empty(len(ids), np.bool_)
+    for k in range(len(ids)):
+        dx, dy = pos[ids[k], 0] - cx, pos[ids[k], 1] - cy
+        piece = min(np.searchsorted(breaks, math.atan2(dy, dx), side="right") - 1, len(far) - 1)
+        out[k] = not math.hypot(dx, dy) > far[piece]
+    return out
+
+
 def _next_open(status: np.ndarray, k: int) -> int:
     """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
     rest = np.flatnonzero(status[k:] != BLOCKED)
@@ -419,14 +431,13 @@ def shortest_arc_path(
             chunks[node] = active.chunks_by_distance(pos[node])
         return chunks[node]
 
-    def hidden(node: int, corners: np.ndarray) -> np.ndarray:
-        """Which ``corners`` the convex obstacles near ``node`` hide from it (its envelope is kept)."""
-        cu = pos[node]
+    def seen(node: int, corners: np.ndarray) -> np.ndarray:
+        """Which ``corners`` no convex obstacle near ``node`` hides from it (its envelope is kept)."""
         if node not in shadows:
             own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-            shadows[node] = active.envelope(cu, own, chunks_of(node)[0], CASTERS)
-        ends = pos[corners]
-        return in_envelope(shadows[node], cu, ends, np.hypot(ends[:, 0] - cu[0], ends[:, 1] - cu[1]))
+            shadows[node] = active.envelope(pos[node], own, chunks_of(node)[0], CASTERS)
+        envelope = shadows[node]
+        return _unhidden(envelope.breaks, envelope.far, pos, corners, pos[node, 0], pos[node, 1])
 
     def candidates(state: int) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray, bool]:
         """The corners a state's arc faces (all from the start), whether they met the shadows already
@@ -443,7 +454,7 @@ def shortest_arc_path(
             near = _facing(corner_x, corner_y, cx, cy, float(s), mid, (hi - a) / 2.0, radius)
         early = len(near) > EARLY_SHADOWS
         if early:
-            near = near[~hidden(node, near)]
+            near = near[seen(node, near)]
         if len(near) <= ARRIVING_AFTER:
             return near, early, _NO_MASK, _NO_MASK, False
         plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
@@ -477,8 +488,8 @@ def shortest_arc_path(
             goal[0], goal[1],
         )  # fmt: skip
         if not early and len(found[0]) > SHADOWS_AFTER:
-            seen = ~hidden(node, found[0])
-            found = tuple(x[seen] for x in found)
+            keep = seen(node, found[0])
+            found = tuple(x[keep] for x in found)
         if not len(found[0]):
             return
         queues.append(_Queue(state, found))
