@@ -20,15 +20,13 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-from planner.geometry import cross, norm, object_array, ring_arrays
+from planner.geometry import cross, object_array, ring_arrays
 from planner.jit import compiled
 from planner.merge import Blocked
 
 CHUNK = 8
-RING_GROWTH = 8.0
 SHADOW_CHUNKS = 32  # nearest chunks whose convex obstacles cast shadows at each settled node
 SHADOW_EPS = 1e-9  # radians kept clear of a shadow's edges
-SIDE_TEST_PAIRS = 48  # (segment, chunk) pairs above which chunks beside a segment's line are left out first
 UNKNOWN, VISIBLE, BLOCKED, DEGENERATE = -1, 0, 1, 2
 
 
@@ -201,7 +199,6 @@ class Active:
     chunk_start: np.ndarray
     chunk_stop: np.ndarray
     chunk_box: np.ndarray
-    chunk_key: np.ndarray  # chunk_box as (minx, miny, -maxx, -maxy): one comparison tests overlap
     chunk_entity: np.ndarray
     chunk_corners: np.ndarray
     chunk_x: np.ndarray  # (CHUNK, C) chunk_corners' x, a column per chunk: reductions over corners run fast
@@ -298,33 +295,6 @@ class Active:
         if blocker is not None:
             blocker[:] = crossed
         return status
-
-    def edge_pairs(
-        self, reach: np.ndarray, chunks: np.ndarray, a: np.ndarray, b: np.ndarray, grow: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(segment, edge) pairs whose boxes overlap, over the edges of the chunks listed, leaving out
-        chunks whose box lies wholly beyond ``grow`` on one side of the segment's line (when there are
-        more than SIDE_TEST_PAIRS pairs: for a few the test costs more than it saves).
-
-        ``reach`` rows are each segment's box as (maxx, maxy, -minx, -miny), grown as the test needs:
-        one comparison with ``chunk_key`` tests a chunk's box against it. Segments run from ``a`` (one
-        point or a row per segment) to the rows of ``b``. A long diagonal segment's box holds many
-        chunks far from the segment itself; the side test keeps the pairs in proportion to its length.
-        """
-        key = self.chunk_key[chunks]
-        # four comparisons of (segments, chunks), several times faster than one over a third axis
-        hit = key[:, 0] <= reach[:, 0:1]
-        for k in range(1, 4):
-            hit &= key[:, k] <= reach[:, k : k + 1]
-        seg, col = np.nonzero(hit)
-        if len(seg) > SIDE_TEST_PAIRS:
-            near = _near_line(a if a.ndim == 1 else a[seg], b[seg], self.chunk_box[chunks[col]], grow)
-            seg, col = seg[near], col[near]
-        col = chunks[col]
-        start = self.chunk_start[col]
-        count = self.chunk_stop[col] - start
-        edges = np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
-        return np.repeat(seg, count), edges
 
     def exact_visible(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Shapely's exact answer: the segment meets no active blocked interior and stays in the fence."""
@@ -438,22 +408,6 @@ def _envelope(chunk_x, chunk_y, near, ax, ay, tol):
     return breaks, nearest
 
 
-def _near_line(a: np.ndarray, b: np.ndarray, box: np.ndarray, grow: float) -> np.ndarray:
-    """True where a box (minx, miny, maxx, maxy) reaches within ``grow`` of the line a-b, or touches
-    both of its sides (a degenerate segment keeps every box)."""
-    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-    ax, ay = a[..., 0], a[..., 1]
-    # the signed distance times |b - a| is linear over the box: its extremes are at corners
-    sx = np.where(dy < 0.0, box[:, 2], box[:, 0])  # the corner with the largest cross product
-    sy = np.where(dx > 0.0, box[:, 3], box[:, 1])
-    tx = np.where(dy < 0.0, box[:, 0], box[:, 2])  # and the smallest
-    ty = np.where(dx > 0.0, box[:, 1], box[:, 3])
-    hi = dx * (sy - ay) - dy * (sx - ax)
-    lo = dx * (ty - ay) - dy * (tx - ax)
-    band = grow * norm(dx, dy)
-    return (lo <= band) & (hi >= -band)
-
-
 def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
     """The arrays of ``scene`` restricted to the entities in ``entity_mask`` (the fence always in)."""
     chunks = np.flatnonzero(entity_mask[scene.chunk_entity]) if len(scene.chunk_entity) else np.zeros(0, int)
@@ -465,7 +419,6 @@ def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
         chunk_start=scene.chunk_start[chunks],
         chunk_stop=scene.chunk_stop[chunks],
         chunk_box=scene.chunk_box[chunks],
-        chunk_key=scene.chunk_box[chunks] * np.array([1.0, 1.0, -1.0, -1.0]),
         chunk_entity=scene.chunk_entity[chunks],
         chunk_corners=corners,
         chunk_x=np.ascontiguousarray(corners[..., 0].T),
