@@ -284,7 +284,8 @@ def markdown(figures: dict) -> str:
     )
     parts = [
         f"Figures from one run of the **{figures['profile']}** set on {figures['date_utc']} UTC, "
-        f"{figures['elapsed_s']:.0f} s in all, on this 2-core machine while other work shared it: "
+        f"{figures['elapsed_s']:.0f} s in all, on this 2-core machine "
+        "(other work may share it; see the load average): "
         f"{machine_line}",
         _target_table(figures),
         f"One-shot (build the map + one query, median of {figures['runs']}, contenders alternating in one "
