@@ -6,6 +6,7 @@ repair (`companion.repair`) plans its detours with.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -101,8 +102,16 @@ def local_fence(
         raise InputError(source, f"unusable fence: {exc}") from exc
 
 
+@functools.cache
+def load_planner() -> None:
+    """Load the planner's compiled kernels, once per process (numba and its disk cache: about half a
+    second), before the first map is built, so `plan_ms` times the plan and not the loading."""
+    planner.warm_up()
+
+
 def configuration_space(fence_m: object, margin_m: float, *, source: str) -> planner.ConfigurationSpace:
     """The planner's prepared obstacles for this fence and margin."""
+    load_planner()
     try:
         return planner.ConfigurationSpace(fence_m.exclusions, fence=fence_m.inclusion, margin=margin_m)
     except planner.InvalidGeometryError as exc:

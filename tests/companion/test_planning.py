@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 import missions
+import planner
+from companion import planning
 from companion.errors import UsageError
 from companion.planning import configuration_space, local_fence, plan_route
 from missions.records import Command
@@ -32,3 +34,17 @@ def test_plan_route_refuses_a_negative_margin_and_an_unknown_method():
         plan_route(CONCAVE.fence, FRAME, HOME_LL, to_global(*GOAL_M), home=home, margin_m=-1)
     with pytest.raises(UsageError, match="vg, esovg, iesovg"):
         plan_route(CONCAVE.fence, FRAME, HOME_LL, to_global(*GOAL_M), home=home, method="dijkstra")
+
+
+def test_the_planner_loads_its_compiled_kernels_once_before_the_first_map(monkeypatch):
+    """The one-off loading (numba and its disk cache) happens before a map is built, so `plan_ms`
+    times the plan; later maps in the process do not load again."""
+    calls = []
+    monkeypatch.setattr(planner, "warm_up", lambda: calls.append(1))
+    planning.load_planner.cache_clear()
+    try:
+        configuration_space(FENCE_M, MARGIN, source="test")
+        configuration_space(FENCE_M, 0.0, source="test")
+    finally:
+        planning.load_planner.cache_clear()
+    assert calls == [1]
