@@ -64,6 +64,22 @@ def rhombus(start: np.ndarray, goal: np.ndarray, rho_deg: float) -> Polygon:
     return Polygon([tuple(start), tuple(mid + half), tuple(goal), tuple(mid - half)])
 
 
+def _near(space: Polygon, reach: float, entities: np.ndarray, tree: shapely.STRtree) -> np.ndarray:
+    """Ids of the blocked regions within ``reach`` of ``space`` (that touch it, for reach 0).
+
+    The tree's own distance query measures every region whose box comes within reach of the space's
+    box, which for a long thin rhombus is most of the map; the regions that touch the space grown by
+    a polygon round the reach (its sides tangent to the circle, so it holds every point within reach)
+    are few, and only those are measured.
+    """
+    if not reach:
+        return tree.query(space, predicate="intersects")
+    quad_segs = 2
+    grown = space.buffer(reach / math.cos(math.pi / (4 * quad_segs)) * (1.0 + 1e-9), quad_segs=quad_segs)
+    near = tree.query(grown, predicate="intersects")
+    return near[shapely.dwithin(space, entities[near], reach)]
+
+
 def legs_meeting(path: Sequence[np.ndarray], entities: np.ndarray, tree: shapely.STRtree) -> np.ndarray:
     """Ids of the blocked regions whose interior some leg of ``path`` meets."""
     legs = shapely.linestrings(np.stack([np.asarray(path[:-1]), np.asarray(path[1:])], axis=1))
@@ -129,12 +145,7 @@ def iterate(
             if tip > 0.0:
                 half = tip * float(np.hypot(*(goal - start))) / 2.0 * math.tan(math.radians(rho) / 2.0)
                 space = space.union(LineString([start, goal]).buffer(half, quad_segs=2))
-            near = (
-                tree.query(space, predicate="dwithin", distance=reach)
-                if reach
-                else tree.query(space, predicate="intersects")
-            )
-            mask[near] = True
+            mask[_near(space, reach, entities, tree)] = True
         adds_nothing = searched is not None and np.array_equal(mask, searched)
         if rho >= FULL_MAP_RHO or adds_nothing or (k > 1 and mask.sum() > FULL_MAP_SHARE * total):
             mask = np.ones(total, dtype=bool)
