@@ -176,10 +176,10 @@ class ArcMap:
         legs = shapely.linestrings(np.stack([pts[0::2], pts[1::2]], axis=1))
         reach = r * (1.0 - REL)
         ent = [scene.tree.query(legs, predicate="dwithin", distance=reach)[1]]
-        chords = [_chords(t, r) for t in path.turns if abs(t.sweep) > 0.0]
-        if chords:
-            owner = np.repeat(np.arange(len(chords)), [len(c) for c in chords])
-            arcs = shapely.linestrings(np.concatenate(chords), indices=owner)
+        turns = [t for t in path.turns if abs(t.sweep) > 0.0]
+        if turns:
+            points, owner = _chords(turns, r)
+            arcs = shapely.linestrings(points, indices=owner)
             ent.append(scene.tree.query(arcs, predicate="dwithin", distance=r * (1.0 + SAG))[1])
         return np.unique(np.concatenate(ent))
 
@@ -198,11 +198,16 @@ def _box_distance(box: np.ndarray, c: np.ndarray) -> np.ndarray:
     return np.hypot(dx, dy)
 
 
-def _chords(turn: Turn, r: float) -> np.ndarray:
-    """Points on a turn's arc, CHORD_STEP apart or closer."""
-    k = max(1, int(np.ceil(abs(turn.sweep) / CHORD_STEP)))
-    theta = turn.start_angle + turn.sweep * np.linspace(0.0, 1.0, k + 1)
-    return np.asarray(turn.centre) + r * np.column_stack([np.cos(theta), np.sin(theta)])
+def _chords(turns: list[Turn], r: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points on each turn's arc, CHORD_STEP apart or closer, and the turn each belongs to."""
+    sweep = np.array([t.sweep for t in turns])
+    steps = np.maximum(1, np.ceil(np.abs(sweep) / CHORD_STEP).astype(int))
+    owner = np.repeat(np.arange(len(turns)), steps + 1)
+    first = np.cumsum(steps + 1) - (steps + 1)
+    fraction = (np.arange(len(owner)) - first[owner]) / steps[owner]
+    theta = np.array([t.start_angle for t in turns])[owner] + sweep[owner] * fraction
+    centre = np.array([t.centre for t in turns], dtype=float)[owner]
+    return centre + r * np.column_stack([np.cos(theta), np.sin(theta)]), owner
 
 
 def waypoints(
