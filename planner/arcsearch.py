@@ -35,7 +35,7 @@ from planner.arcs import ANGLE_TOL, Seals, corner_frame, normal_angle
 from planner.barriers import goal_barriers
 from planner.jit import compiled
 from planner.memo import MemoView, answer
-from planner.visibility import Active, Envelope
+from planner.visibility import Active, Envelope, in_envelope
 
 FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
@@ -330,18 +330,6 @@ def _clear(tu, tv, todo, cx, cy, radius, tol, seals, chunk_order, chunk_dist, ch
     return status, blocker
 
 
-@compiled
-def _unhidden(breaks, far, pos, ids, cx, cy):
-    """False for each point pos[ids[k]] that the shadow envelope (``breaks``, ``far``) at (cx, cy)
-    hides, as ``visibility.in_envelope`` tells: between two breaks, an end farther than ``far``."""
-    out = np.empty(len(ids), np.bool_)
-    for k in range(len(ids)):
-        dx, dy = pos[ids[k], 0] - cx, pos[ids[k], 1] - cy
-        piece = min(np.searchsorted(breaks, math.atan2(dy, dx), side="right") - 1, len(far) - 1)
-        out[k] = not math.hypot(dx, dy) > far[piece]
-    return out
-
-
 def _next_open(status: np.ndarray, k: int) -> int:
     """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
     rest = np.flatnonzero(status[k:] != BLOCKED)
@@ -437,7 +425,7 @@ def shortest_arc_path(
             own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
             shadows[node] = active.envelope(pos[node], own, chunks_of(node)[0], CASTERS)
         envelope = shadows[node]
-        return _unhidden(envelope.breaks, envelope.far, pos, corners, pos[node, 0], pos[node, 1])
+        return ~in_envelope(envelope, pos[node], pos, ids=corners)
 
     def candidates(state: int) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray, bool]:
         """The corners a state's arc faces (all from the start), whether they met the shadows already

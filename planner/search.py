@@ -151,7 +151,7 @@ def shortest_path(
         a = pos[v]
         chunk_order, chunk_dist = active.chunks_by_distance(a)
         own = int(scene.vertex_entity[vid[v]]) if v < n else -1
-        hidden = in_envelope(active.envelope(a, own, chunk_order, CASTERS), a, pos[ids], dist)
+        hidden = in_envelope(active.envelope(a, own, chunk_order, CASTERS), a, pos, dist, ids)
         return ~hidden, chunk_order, chunk_dist
 
     def learn_all(v: int) -> Neighbours:

@@ -162,20 +162,34 @@ class Envelope:
 _NO_SHADOW = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
 
 
-def in_envelope(envelope: Envelope, a: np.ndarray, ends: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """True for each end that ``envelope`` hides from ``a`` (``dist``: its distance from ``a``)."""
-    return _hidden(envelope.breaks, envelope.far, float(a[0]), float(a[1]), ends, dist)
+def in_envelope(
+    envelope: Envelope,
+    a: np.ndarray,
+    points: np.ndarray,
+    dist: np.ndarray | None = None,
+    ids: np.ndarray | None = None,
+) -> np.ndarray:
+    """True for each end (the rows ``points[ids]``, or every row) that ``envelope`` hides from ``a``;
+    ``dist`` are their distances from ``a``, measured here when not given."""
+    ids = np.arange(len(points)) if ids is None else ids
+    measured = _MEASURE if dist is None else dist
+    return _hidden(envelope.breaks, envelope.far, float(a[0]), float(a[1]), points, ids, measured)
+
+
+_MEASURE = np.zeros(0)  # ``_hidden``'s dist when the ends' distances are to be measured
 
 
 @compiled
-def _hidden(breaks, far, ax, ay, ends, dist):
-    """``in_envelope`` for the end rows (x, y)."""
-    hidden = np.empty(len(ends), dtype=np.bool_)
+def _hidden(breaks, far, ax, ay, points, ids, dist):
+    """``in_envelope`` for the ends points[ids[k]], at distances dist[k] (or, when dist is empty, their
+    hypot)."""
+    hidden = np.empty(len(ids), dtype=np.bool_)
     last = len(far) - 1
-    for i in range(len(ends)):
-        angle = math.atan2(ends[i, 1] - ay, ends[i, 0] - ax)
-        piece = min(np.searchsorted(breaks, angle, side="right") - 1, last)
-        hidden[i] = dist[i] > far[piece]
+    measure = len(dist) == 0
+    for k in range(len(ids)):
+        dx, dy = points[ids[k], 0] - ax, points[ids[k], 1] - ay
+        piece = min(np.searchsorted(breaks, math.atan2(dy, dx), side="right") - 1, last)
+        hidden[k] = (math.hypot(dx, dy) if measure else dist[k]) > far[piece]
     return hidden
 
 
