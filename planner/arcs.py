@@ -39,37 +39,6 @@ class Seals:
     entities: np.ndarray  # (S, 2) scene entity of each end (the fence region is len(entities))
 
 
-def tangents(
-    cu: np.ndarray, ru: float, cv: np.ndarray, rv: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Directed common tangents from the circle (cu, ru) to each circle (cv[k], rv[k]).
-
-    Radii are signed: +r for travel with the ring (clockwise), -r against it, 0 for a point. The
-    tangent point on a circle is ``c + radius * left(d)``. Returns ``ok`` (the tangent exists), the
-    unit direction ``d``, the length and both tangent points.
-    """
-    dx, dy = cv[:, 0] - cu[0], cv[:, 1] - cu[1]
-    w = rv - ru
-    dd = dx * dx + dy * dy
-    l2 = dd - w * w
-    ok = (l2 > 0.0) & (dd > 0.0)
-    length = np.sqrt(np.where(ok, l2, 0.0))
-    safe = np.where(ok, dd, 1.0)
-    ux = (length * dx - w * dy) / safe
-    uy = (length * dy + w * dx) / safe
-    left = np.column_stack([-uy, ux])
-    tu = cu + ru * left if np.ndim(ru) == 0 else cu + ru[:, None] * left
-    tv = cv + rv[:, None] * left
-    return ok, np.column_stack([ux, uy]), length, tu, tv
-
-
-def progress(normal: np.ndarray, n_in: np.ndarray, n_out: np.ndarray, sense: np.ndarray) -> np.ndarray:
-    """The progress (radians, see the module docstring) of each unit ``normal`` on its arc."""
-    cw = np.arctan2(cross(normal, n_in), np.einsum("ij,ij->i", normal, n_in))
-    ccw = np.arctan2(cross(n_out, normal), np.einsum("ij,ij->i", n_out, normal))
-    return np.where(sense > 0, cw, ccw)
-
-
 def corner_frame(scene_vertex: np.ndarray, prev: np.ndarray, nxt: np.ndarray) -> tuple[np.ndarray, ...]:
     """Unit normals (towards free space) of the edges into and out of each corner, and its turn phi."""
     e_in = scene_vertex - prev

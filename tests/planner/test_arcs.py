@@ -17,8 +17,9 @@ from shapely.geometry import LineString, Point, Polygon, box
 
 import planner
 import planner.arcsearch
-from planner.arcs import corner_frame, progress, tangents
+from planner.arcs import corner_frame
 from planner.clearance import ArcMap
+from planner.geometry import cross
 from tests.planner.checks import _polygon
 from tests.planner.oracle import naive_length
 from tests.planner.scenes import random_field, square, star
@@ -287,6 +288,38 @@ def test_sorting_targets_by_sense_before_the_tangents_changes_no_plan(seed, monk
         monkeypatch.setattr(planner.arcsearch, "ARRIVING_AFTER", after)
         plans.append(planner.plan(start, goal, polys, margin=margin, corner_error=ERROR, method="vg"))
     assert plans[0] == plans[1]
+
+
+def tangents(
+    cu: np.ndarray, ru: float, cv: np.ndarray, rv: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Directed common tangents from the circle (cu, ru) to each circle (cv[k], rv[k]): the test's own
+    formula, in numpy, beside the arc search's compiled one.
+
+    Radii are signed: +r for travel with the ring (clockwise), -r against it, 0 for a point. The
+    tangent point on a circle is ``c + radius * left(d)``. Returns ``ok`` (the tangent exists), the
+    unit direction ``d``, the length and both tangent points.
+    """
+    dx, dy = cv[:, 0] - cu[0], cv[:, 1] - cu[1]
+    w = rv - ru
+    dd = dx * dx + dy * dy
+    l2 = dd - w * w
+    ok = (l2 > 0.0) & (dd > 0.0)
+    length = np.sqrt(np.where(ok, l2, 0.0))
+    safe = np.where(ok, dd, 1.0)
+    ux = (length * dx - w * dy) / safe
+    uy = (length * dy + w * dx) / safe
+    left = np.column_stack([-uy, ux])
+    tu = cu + ru * left if np.ndim(ru) == 0 else cu + ru[:, None] * left
+    tv = cv + rv[:, None] * left
+    return ok, np.column_stack([ux, uy]), length, tu, tv
+
+
+def progress(normal: np.ndarray, n_in: np.ndarray, n_out: np.ndarray, sense: np.ndarray) -> np.ndarray:
+    """The progress (radians, see ``planner.arcs``) of each unit ``normal`` on its arc: the test's own."""
+    cw = np.arctan2(cross(normal, n_in), np.einsum("ij,ij->i", normal, n_in))
+    ccw = np.arctan2(cross(n_out, normal), np.einsum("ij,ij->i", n_out, normal))
+    return np.where(sense > 0, cw, ccw)
 
 
 @pytest.mark.parametrize("seed", range(3))
