@@ -54,14 +54,6 @@ def normal_angle(theta_in: float, theta_out: float, sense: int, p: float) -> flo
     return theta_in - p if sense > 0 else theta_out + p
 
 
-def _point_segment(px: np.ndarray, py: np.ndarray, ax, ay, bx, by) -> np.ndarray:
-    """Distance from points (px, py) to segments (a, b), all broadcast."""
-    ux, uy = bx - ax, by - ay
-    uu = ux * ux + uy * uy
-    t = np.clip(((px - ax) * ux + (py - ay) * uy) / np.where(uu > 0.0, uu, 1.0), 0.0, 1.0)
-    return np.hypot(px - (ax + t * ux), py - (ay + t * uy))
-
-
 @compiled
 def segment_distance(a, b, p, q):
     """Distance between segments a[k]-b[k] and p[k]-q[k]: 0 where they cross, else the least distance of
@@ -84,56 +76,6 @@ def segment_distance(a, b, p, q):
             t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
             out[k] = min(out[k], math.hypot(x - (sx + t * dx), y - (sy + t * dy)))
     return out
-
-
-def _circle_hits(c: np.ndarray, r: float, pts: np.ndarray) -> np.ndarray:
-    """Directions from c where the circle (c, r) meets the circles of radius r round ``pts``."""
-    rel = pts - c
-    dist = np.hypot(rel[:, 0], rel[:, 1])
-    near = (dist <= 2.0 * r) & (dist > 0.0)
-    base = np.arctan2(rel[near, 1], rel[near, 0])
-    half = np.arccos(np.clip(dist[near] / (2.0 * r), -1.0, 1.0))
-    return np.concatenate([base - half, base + half])
-
-
-def _line_hits(c: np.ndarray, r: float, p: np.ndarray, q: np.ndarray, offset: float) -> np.ndarray:
-    """Directions from c where the circle (c, r) meets the lines through p-q moved by +-offset."""
-    u = q - p
-    length = np.hypot(u[:, 0], u[:, 1])
-    m = np.column_stack([-u[:, 1], u[:, 0]]) / np.where(length > 0.0, length, 1.0)[:, None]
-    h = np.einsum("ij,ij->i", m, c - p)
-    base = np.arctan2(m[:, 1], m[:, 0])
-    out = []
-    for side in (offset, -offset):
-        cos = (side - h) / r
-        ok = np.abs(cos) <= 1.0
-        half = np.arccos(cos[ok])
-        out += [base[ok] - half, base[ok] + half]
-    return np.concatenate(out)
-
-
-def _seal_hits(
-    c: np.ndarray, r: float, seals: np.ndarray, pairs: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Directions from c where the circle (c, r) crosses a seal segment, and the seal's entity pair."""
-    if not len(seals):
-        return np.zeros(0), np.zeros((0, 2), dtype=np.intp)
-    a, b = seals[:, 0], seals[:, 1]
-    u = b - a
-    f = a - c
-    qa = np.einsum("ij,ij->i", u, u)
-    qb = 2.0 * np.einsum("ij,ij->i", f, u)
-    qc = np.einsum("ij,ij->i", f, f) - r * r
-    disc = qb * qb - 4.0 * qa * qc
-    ok = (disc >= 0.0) & (qa > 0.0)
-    out, owners = [], []
-    for sign in (-1.0, 1.0):
-        t = (-qb[ok] + sign * np.sqrt(disc[ok])) / (2.0 * qa[ok])
-        inside = (t >= 0.0) & (t <= 1.0)
-        pt = a[ok][inside] + t[inside, None] * u[ok][inside] - c
-        out.append(np.arctan2(pt[:, 1], pt[:, 0]))
-        owners.append(pairs[ok][inside])
-    return np.concatenate(out), np.concatenate(owners)
 
 
 @dataclass(frozen=True, slots=True)
@@ -194,19 +136,78 @@ def arc_parts(
     by the ``seals`` (segments and their entity pairs) near it."""
     p, q, entity = edges
     seal_segments, seal_entities = seals
-    cuts = [_circle_hits(c, r, np.concatenate([p, q])), _line_hits(c, r, p, q, r)]
-    barrier, barrier_entities = _seal_hits(c, r, seal_segments, seal_entities)
-    angles = np.concatenate([*cuts, barrier])
-    prog = (theta_in - angles + np.pi) % (2.0 * np.pi) - np.pi
-    prog = np.unique(np.concatenate([[0.0, phi], prog[(prog > 0.0) & (prog < phi)]]))
-    bars = (theta_in - barrier + np.pi) % (2.0 * np.pi) - np.pi
-    mids = (prog[:-1] + prog[1:]) / 2.0
-    theta = theta_in - mids
-    pts = c + r * np.column_stack([np.cos(theta), np.sin(theta)])
-    dist = _point_segment(
-        pts[:, None, 0], pts[:, None, 1], p[None, :, 0], p[None, :, 1], q[None, :, 0], q[None, :, 1]
-    )
-    return ArcParts(prog, dist < r - tol, entity, bars, barrier_entities)
+    prog, blocked, bars, crossed = _arc_cuts(c[0], c[1], theta_in, phi, r, p, q, seal_segments, tol)
+    return ArcParts(prog, blocked, entity, bars, seal_entities[crossed])
+
+
+@compiled
+def _arc_cuts(cx, cy, theta_in, phi, r, p, q, seals, tol):
+    """The progress values (sorted, from 0 to phi) where the arc of radius r round (cx, cy), normals
+    from theta_in over phi, meets the margin of an edge p[j]-q[j] (the circles round its ends, the lines
+    beside it) or crosses a seal; per piece between them whether its middle comes closer than r - tol
+    to each edge; and the progress of each seal crossing with that seal's row."""
+    count = len(p)
+    angles = np.empty(8 * count)
+    m = 0
+    for end in range(2 * count):  # where the circles of radius r round the edges' ends meet the arc's
+        x, y = (p[end, 0], p[end, 1]) if end < count else (q[end - count, 0], q[end - count, 1])
+        dist = math.hypot(x - cx, y - cy)
+        if dist <= 2.0 * r and dist > 0.0:
+            base = math.atan2(y - cy, x - cx)
+            half = math.acos(min(max(dist / (2.0 * r), -1.0), 1.0))
+            angles[m], angles[m + 1] = base - half, base + half
+            m += 2
+    for j in range(count):  # where the lines beside each edge, r either side, meet it
+        ux, uy = q[j, 0] - p[j, 0], q[j, 1] - p[j, 1]
+        length = math.hypot(ux, uy)
+        length = length if length > 0.0 else 1.0
+        mx, my = -uy / length, ux / length
+        h = mx * (cx - p[j, 0]) + my * (cy - p[j, 1])
+        base = math.atan2(my, mx)
+        for side in (r, -r):
+            cos = (side - h) / r
+            if abs(cos) <= 1.0:
+                half = math.acos(cos)
+                angles[m], angles[m + 1] = base - half, base + half
+                m += 2
+    bars = np.empty(2 * len(seals))
+    crossed = np.empty(2 * len(seals), np.intp)
+    b = 0
+    for sign in (-1.0, 1.0):  # where the circle crosses a seal segment
+        for k in range(len(seals)):
+            ax, ay = seals[k, 0, 0], seals[k, 0, 1]
+            ux, uy = seals[k, 1, 0] - ax, seals[k, 1, 1] - ay
+            fx, fy = ax - cx, ay - cy
+            qa = ux * ux + uy * uy
+            qb = 2.0 * (fx * ux + fy * uy)
+            disc = qb * qb - 4.0 * qa * (fx * fx + fy * fy - r * r)
+            if disc >= 0.0 and qa > 0.0:
+                t = (-qb + sign * math.sqrt(disc)) / (2.0 * qa)
+                if t >= 0.0 and t <= 1.0:
+                    bars[b] = (theta_in - math.atan2(ay + t * uy - cy, ax + t * ux - cx) + math.pi) % (
+                        2.0 * math.pi
+                    ) - math.pi
+                    crossed[b] = k
+                    b += 1
+    prog = np.empty(m + b + 2)
+    prog[0], prog[1] = 0.0, phi
+    k = 2
+    for i in range(m + b):
+        x = (theta_in - angles[i] + math.pi) % (2.0 * math.pi) - math.pi if i < m else bars[i - m]
+        if x > 0.0 and x < phi:
+            prog[k] = x
+            k += 1
+    prog = np.unique(prog[:k])
+    blocked = np.empty((len(prog) - 1, count), np.bool_)
+    for i in range(len(prog) - 1):  # each piece's middle against each edge
+        theta = theta_in - (prog[i] + prog[i + 1]) / 2.0
+        x, y = cx + r * math.cos(theta), cy + r * math.sin(theta)
+        for j in range(count):
+            ux, uy = q[j, 0] - p[j, 0], q[j, 1] - p[j, 1]
+            uu = ux * ux + uy * uy
+            t = min(max(((x - p[j, 0]) * ux + (y - p[j, 1]) * uy) / (uu if uu > 0.0 else 1.0), 0.0), 1.0)
+            blocked[i, j] = math.hypot(x - (p[j, 0] + t * ux), y - (p[j, 1] + t * uy)) < r - tol
+    return prog, blocked, bars[:b], crossed[:b]
 
 
 def build_seals(scene_vertex: np.ndarray, nxt: np.ndarray, next_id: np.ndarray, vertex_entity: np.ndarray,
