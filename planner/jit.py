@@ -15,6 +15,8 @@ from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+_KERNELS: dict[str, Callable[[], bool]] = {}  # qualified name -> whether it is compiled yet
+
 
 def compiled(fn: F) -> F:
     """``fn`` compiled with numba (nopython, cached) on its first call."""
@@ -29,4 +31,10 @@ def compiled(fn: F) -> F:
             kernel = numba.njit(cache=True, nogil=True)(fn)
         return kernel(*args)
 
+    _KERNELS[f"{fn.__module__}.{fn.__qualname__}"] = lambda: kernel is not None
     return call  # type: ignore[return-value]
+
+
+def pending() -> list[str]:
+    """The kernels of the imported modules not compiled (or loaded from the cache) yet."""
+    return sorted(name for name, done in _KERNELS.items() if not done())

@@ -329,8 +329,10 @@ def plan(
 
 def warm_up() -> None:
     """Compile the planner's kernels now (``planner.jit``; cached on disk, so only a fresh install pays
-    the compilation, some seconds): plans round three squares at margin 0 and with exact clearance."""
-    corners = ((20, -5), (45, -12), (45, 3))
-    squares = [[(x, y), (x + 10, y), (x + 10, y + 10), (x, y + 10)] for x, y in corners]
+    the compilation, some seconds): plans across a grid of squares at margin 0 and with exact
+    clearance, one square close enough to its neighbour to cut its arcs, so every kernel runs."""
+    grid = [(x, y) for x in range(0, 35, 7) for y in range(0, 35, 7)]
+    squares = [[(x, y), (x + 4, y), (x + 4, y + 4), (x, y + 4)] for x, y in grid]
+    squares.append([(4.5, 0), (6, 0), (6, 4), (4.5, 4)])
     for options in ({}, {"margin": 1.0, "corner_error": 0.05}):
-        ConfigurationSpace(squares, **options).plan((0.0, 0.0), (80.0, 1.0))
+        ConfigurationSpace(squares, **options).plan((-3.0, -2.0), (40.0, 37.0))
