@@ -48,7 +48,7 @@ EARLY_SHADOWS = 256  # facing corners above which the shadows come before the ta
 FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
-_NO_MASK = np.zeros(0, dtype=bool)  # the senses of a state's corners, not sorted out
+_NO_CORNERS = np.zeros(0, dtype=np.intp)  # ``_leaving``'s near: the corners the state faces
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,14 +78,12 @@ class _Queue:
     __slots__ = ("arrive", "batch", "bounded", "cost", "ends", "keys", "leave", "sense", "state", "status",
                  "target", "tu", "tv")  # fmt: skip
 
-    def __init__(self, state: int, tangents: tuple[np.ndarray, ...]) -> None:
-        """``tangents``: the arrays ``_leaving`` returns (the targets, their senses and memo keys, the
-        arrival and leave progress, cost, key and tangent points)."""
-        self.target, self.sense, self.ends, self.arrive, self.leave = tangents[:5]
-        self.cost, self.keys, self.tu, self.tv = tangents[5:]
+    def __init__(self, state: int, ints: np.ndarray, floats: np.ndarray) -> None:
+        """``ints`` and ``floats``: the columns ``_leaving`` returns, viewed here by name."""
+        self.target, self.sense, self.ends, self.status = ints.T
+        self.arrive, self.leave, self.cost, self.keys = floats[:, 0], floats[:, 1], floats[:, 2], floats[:, 3]
+        self.tu, self.tv, self.bounded = floats[:, 4:6], floats[:, 6:8], floats[:, 8]
         self.state = state
-        self.status = np.full(len(self.keys), UNKNOWN, dtype=np.int8)
-        self.bounded = np.full(len(self.keys), np.nan)
         self.batch = FIRST_BATCH
 
 
@@ -153,34 +151,45 @@ def _facing(xs, ys, cx, cy, s, mid, half, radius):
 
 
 @compiled
-def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node, s, a,
-             hi, g, radius, tol, gx, gy):  # fmt: skip
+def _leaving(near, given, corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a,
+             first_g, first_hi, node, s, a, hi, g, radius, tol, gx, gy, arriving_after,
+             early_shadows):  # fmt: skip
     """The tangents a state (``node``'s arc in sense s, met at progress a at cost g, left no later than
-    hi) queues, in key order: to the corners ``near`` with the ring (where ``plus``, if ``senses``),
-    against it (where ``minus``), then to the goal (pos[len(phi) + 1]).
+    hi) queues, in key order: to the corners it faces (``_facing``; every corner from the start) or to
+    ``near`` if given, in either sense, then to the goal (pos[len(phi) + 1]). More than
+    ``arriving_after`` corners have their senses sorted out first (``arriving``); for more than
+    ``early_shadows`` facing corners nothing is computed, and the facing corners are returned for the
+    caller to drop the hidden ones and ask again with the rest as ``near`` (``given`` True).
 
     A directed common tangent of the circles (c, r_u) and (c', r_v) (signed radii, +r with the ring)
     has direction u = (l d + w left(d)) / |d|^2, for d = c' - c, w = r_v - r_u and l^2 = |d|^2 - w^2;
     its points are c + r left(u). It is kept if it leaves within [a, hi] (ANGLE_TOL either side, on a
     corner's arc), meets the target's arc within [0, phi] (as much) and no first arrival on the same
     free part of the target's arc reaches its arrival hugging the arc at no more cost (plus ``tol``).
-    Returns the targets, senses, memo keys (``arc_key`` of ``nodes``' vertex, -1 for the goal), arrival
-    and leave progress, cost, key (cost + the straight line to (gx, gy)) and both tangent points of each,
-    sorted by key (stable).
+    Returns (facing corners to sort out, or an empty array), then per tangent, sorted by key (stable),
+    the columns ints (target, sense, memo key: ``arc_key`` of ``nodes``' vertex or -1 for the goal,
+    clearance UNKNOWN) and floats (arrival and leave progress, cost, key = cost + the straight line to
+    (gx, gy), both tangent points, the barrier key NaN).
     """
     n = len(phi)
-    size = 2 * len(near) + 1
-    target = np.empty(size, np.intp)
-    sense = np.empty(size, np.int8)
-    ends = np.empty(size, np.intp)
-    arrive = np.empty(size)
-    leave = np.empty(size)
-    cost = np.empty(size)
-    keys = np.empty(size)
-    tu = np.empty((size, 2))
-    tv = np.empty((size, 2))
     on_arc = node < n
     cux, cuy = pos[node, 0], pos[node, 1]
+    if not given:
+        if on_arc:  # a tangent leaves within [a, hi] of the arc: its normal is within half that of the middle
+            mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
+            near = _facing(corner_x, corner_y, cux, cuy, s, mid, (hi - a) / 2.0, radius)
+        else:
+            near = np.arange(n)
+        if len(near) > early_shadows:
+            return near, np.empty((0, 4), np.intp), np.empty((0, 9))
+    senses = len(near) > arriving_after
+    plus = minus = np.ones(0, np.bool_)
+    if senses:
+        plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
+    size = 2 * len(near) + 1
+    ints = np.empty((size, 4), np.intp)
+    floats = np.empty((size, 9))
+    keys = np.empty(size)
     ru = s * radius
     ix = iy = ox = oy = 0.0
     if on_arc:
@@ -237,15 +246,16 @@ def _leaving(near, senses, plus, minus, pos, n_in, n_out, phi, nodes, first_a, f
                 and first_g[slot] + radius * max(at - fa, 0.0) <= total + tol
             ):
                 continue
-        target[m], sense[m], arrive[m], leave[m], cost[m] = t, sv, at, out, total
-        ends[m] = 2 * nodes[t] + (sv > 0) if t < n else -1
-        tu[m, 0], tu[m, 1] = cux + ru * -uy, cuy + ru * ux
-        tv[m, 0], tv[m, 1] = cvx + rv * -uy, cvy + rv * ux
-        keys[m] = total + math.hypot(tv[m, 0] - gx, tv[m, 1] - gy)
+        ints[m, 0], ints[m, 1], ints[m, 3] = t, int(sv), UNKNOWN
+        ints[m, 2] = 2 * nodes[t] + (sv > 0) if t < n else -1
+        fl = floats[m]
+        fl[0], fl[1], fl[2] = at, out, total
+        fl[4], fl[5], fl[6], fl[7] = cux + ru * -uy, cuy + ru * ux, cvx + rv * -uy, cvy + rv * ux
+        fl[3] = keys[m] = total + math.hypot(fl[6] - gx, fl[7] - gy)
+        fl[8] = np.nan
         m += 1
     order = np.argsort(keys[:m], kind="mergesort")
-    return (target[order], sense[order], ends[order], arrive[order], leave[order], cost[order], keys[order],
-            tu[order], tv[order])  # fmt: skip
+    return near[:0], ints[order], floats[order]
 
 
 @compiled
@@ -360,7 +370,6 @@ def shortest_arc_path(
     theta_out = np.arctan2(n_out[:, 1], n_out[:, 0])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
-    every = np.arange(n)
     barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
@@ -427,26 +436,20 @@ def shortest_arc_path(
         envelope = shadows[node]
         return ~in_envelope(envelope, pos[node], pos, ids=corners)
 
-    def candidates(state: int) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray, bool]:
-        """The corners a state's arc faces (all from the start), whether they met the shadows already
-        (many corners do here, where it spares their tangents; a few after the tangents' own tests,
-        which leave fewer) and, for more than ARRIVING_AFTER of them, the senses whose arc a tangent
-        can meet (``arriving``) and True."""
+    def tangents(state: int) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The tangents leaving a state (``_leaving``'s columns) and whether the shadows were met already:
+        before the tangents for a state facing many corners, where it spares their arithmetic."""
         node = st_node[state]
-        near = every
-        if node < n:
-            # a tangent leaves within [a, hi] of the arc: its normal is within half that of the middle
-            s, a, hi = st_sense[state], st_arrive[state], st_until[state]
-            mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
-            cx, cy = pos[node, 0], pos[node, 1]
-            near = _facing(corner_x, corner_y, cx, cy, float(s), mid, (hi - a) / 2.0, radius)
-        early = len(near) > EARLY_SHADOWS
-        if early:
-            near = near[seen(node, near)]
-        if len(near) <= ARRIVING_AFTER:
-            return near, early, _NO_MASK, _NO_MASK, False
-        plus, minus = arriving(pos[node], pos[near], theta_in[near], theta_out[near], phi[near], radius)
-        return near, early, plus, minus, True
+        args = (
+            corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi,
+            node, float(st_sense[state]), st_arrive[state], st_until[state], st_cost[state], radius, tol,
+            goal[0], goal[1], ARRIVING_AFTER, EARLY_SHADOWS,
+        )  # fmt: skip
+        facing, ints, floats = _leaving(_NO_CORNERS, False, *args)
+        if not len(facing):
+            return ints, floats, False
+        _, ints, floats = _leaving(facing[seen(node, facing)], True, *args)
+        return ints, floats, True
 
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
@@ -468,20 +471,14 @@ def shortest_arc_path(
 
     def expand(state: int) -> None:
         """Queue the tangents leaving a state, in key order."""
-        near, early, plus, minus, senses = candidates(state)
-        node = st_node[state]
-        found = _leaving(
-            near, senses, plus, minus, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node,
-            float(st_sense[state]), st_arrive[state], st_until[state], st_cost[state], radius, tol,
-            goal[0], goal[1],
-        )  # fmt: skip
-        if not early and len(found[0]) > SHADOWS_AFTER:
-            keep = seen(node, found[0])
-            found = tuple(x[keep] for x in found)
-        if not len(found[0]):
+        ints, floats, early = tangents(state)
+        if not early and len(ints) > SHADOWS_AFTER:
+            keep = seen(st_node[state], ints[:, 0])
+            ints, floats = ints[keep], floats[keep]
+        if not len(ints):
             return
-        queues.append(_Queue(state, found))
-        heapq.heappush(heap, (float(found[6][0]), next(counter), len(queues) - 1, 0))
+        queues.append(_Queue(state, ints, floats))
+        heapq.heappush(heap, (float(floats[0, 3]), next(counter), len(queues) - 1, 0))
 
     def key_of(queue: _Queue, k: int) -> float:
         """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.

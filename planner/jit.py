@@ -10,6 +10,7 @@ not pay its import; compiled code is cached on disk (``cache=True``), so later p
 from __future__ import annotations
 
 import functools
+import types
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -19,18 +20,33 @@ _KERNELS: dict[str, Callable[[], bool]] = {}  # qualified name -> whether it is 
 
 
 def compiled(fn: F) -> F:
-    """``fn`` compiled with numba (nopython, cached) on its first call."""
+    """``fn`` compiled with numba (nopython, cached) on its first call.
+
+    A kernel may call another kernel of its own module (compiled with it, inlined where numba likes):
+    the cache is invalidated by a change to the module's file, so no stale callee can hide in it.
+    """
     kernel: Callable[..., Any] | None = None
 
-    @functools.wraps(fn)
-    def call(*args: Any) -> Any:
+    def compile_now() -> Callable[..., Any]:
         nonlocal kernel
         if kernel is None:
             import numba
 
-            kernel = numba.njit(cache=True, nogil=True)(fn)
-        return kernel(*args)
+            scope = dict(fn.__globals__)
+            for name in fn.__code__.co_names:
+                callee = scope.get(name)
+                if getattr(callee, "__module__", None) == fn.__module__ and hasattr(callee, "compile_now"):
+                    scope[name] = callee.compile_now()
+            body = types.FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__, fn.__closure__)
+            body.__qualname__, body.__doc__ = fn.__qualname__, fn.__doc__
+            kernel = numba.njit(cache=True, nogil=True)(body)
+        return kernel
 
+    @functools.wraps(fn)
+    def call(*args: Any) -> Any:
+        return (kernel or compile_now())(*args)
+
+    call.compile_now = compile_now  # type: ignore[attr-defined]
     _KERNELS[f"{fn.__module__}.{fn.__qualname__}"] = lambda: kernel is not None
     return call  # type: ignore[return-value]
 
