@@ -16,8 +16,9 @@ from shapely.geometry.base import BaseGeometry
 
 from planner.arcs import ArcParts, arc_parts, build_seals, circumscribe, corner_frame, edge_pairs, free_arc
 from planner.arcsearch import ArcPath, Turn
+from planner.jit import compiled
 from planner.merge import merge
-from planner.visibility import Scene, build_scene
+from planner.visibility import Scene, box_distance, build_scene
 
 REL = 1e-9  # clearance below margin * (1 - REL) is too close (as in planner.check)
 CHORD_STEP = np.pi / 64  # radians per chord when a turn is measured against left-out obstacles
@@ -36,8 +37,7 @@ class ArcMap:
         self.region_members = blocked.region_members
         self.scene: Scene = build_scene(blocked)
         scene = self.scene
-        self._chunk_tree = shapely.STRtree(shapely.box(*scene.chunk_box.T)) if len(scene.chunk_box) else None
-        near = self._near_chunks(2.0 * margin + 2.0 * tol)
+        near = _box_pairs(scene.chunk_box, 2.0 * margin + 2.0 * tol)
         lo, hi = np.minimum(scene.vertex, scene.next), np.maximum(scene.vertex, scene.next)
         owner = scene.chunk_entity[near[0]]
         apart = (owner != scene.chunk_entity[near[1]]) | ~scene.convex[owner]  # no seal inside a convex one
@@ -107,29 +107,16 @@ class ArcMap:
         n_in, _, phi = corner_frame(scene.vertex, scene.prev, scene.next)
         return np.arctan2(n_in[:, 1], n_in[:, 0]), phi
 
-    def _near_chunks(self, reach: float) -> tuple[np.ndarray, np.ndarray]:
-        """The pairs (a, b), a <= b, of chunks whose boxes come within ``reach`` of each other in both
-        axes (a chunk with itself included)."""
-        if self._chunk_tree is None:
-            return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-        box = self.scene.chunk_box
-        pad = reach * (1.0 + 1e-6) + 1e-9
-        a, b = self._chunk_tree.query(
-            shapely.box(box[:, 0] - pad, box[:, 1] - pad, box[:, 2] + pad, box[:, 3] + pad)
-        )
-        keep = a <= b
-        return a[keep], b[keep]
-
     def _alone_corners(self, near: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         """Per scene vertex, True for a corner of a convex obstacle with no other obstacle's edge within
         twice the margin and no seal within the margin: its arc is free whatever the search keeps.
 
-        ``near`` are the pairs of chunks within that reach of each other (``_near_chunks``): a corner's
+        ``near`` are the pairs of chunks within that reach of each other (``_box_pairs``): a corner's
         chunk is one of them, so the chunks that may crowd it are the others of its pairs."""
         scene, r, tol = self.scene, self.margin, self.tol
         alone = np.zeros(len(scene.vertex), dtype=bool)
         nodes = scene.nodes
-        if not len(nodes) or self._chunk_tree is None:
+        if not len(nodes):
             return alone
         crowded = ~scene.convex[scene.vertex_entity]
         a, b = np.concatenate(near), np.concatenate(near[::-1])
@@ -152,12 +139,8 @@ class ArcMap:
         return alone
 
     def _chunks_near(self, c: np.ndarray, reach: float) -> np.ndarray:
-        """The chunks whose box lies within ``reach`` of ``c``, sorted: the tree's box query, then the
-        exact distance."""
-        if self._chunk_tree is None:
-            return np.zeros(0, dtype=np.intp)
-        chunks = np.sort(self._chunk_tree.query(_squares(c, reach)))
-        return chunks[_box_distance(self.scene.chunk_box[chunks], c) <= reach]
+        """The chunks whose box lies within ``reach`` of ``c``, sorted."""
+        return np.flatnonzero(box_distance(self.scene.chunk_box, float(c[0]), float(c[1])) <= reach)
 
     def blocked_at(self, point: np.ndarray) -> bool:
         """True when ``point`` lies on a seal (where two grown obstacles touch)."""
@@ -184,11 +167,29 @@ class ArcMap:
         return np.unique(np.concatenate(ent))
 
 
-def _squares(c: np.ndarray, reach: float) -> np.ndarray:
-    """The squares round the discs of radius ``reach`` at c (one point or rows), a little larger
-    against rounding, for a tree's box query."""
+@compiled
+def _box_pairs(box, reach):
+    """The pairs (a, b), a <= b, of boxes (rows minx, miny, maxx, maxy) that come within ``reach`` of
+    each other in both axes (a little more, against rounding; each box with itself included), sorted:
+    a sweep along x over the boxes sorted by their left side."""
     pad = reach * (1.0 + 1e-6) + 1e-9
-    return shapely.box(c[..., 0] - pad, c[..., 1] - pad, c[..., 0] + pad, c[..., 1] + pad)
+    order = np.argsort(box[:, 0], kind="mergesort")
+    first = []
+    second = []
+    for i in range(len(order)):
+        a = order[i]
+        for j in range(i, len(order)):
+            b = order[j]
+            if box[b, 0] > box[a, 2] + pad:
+                break
+            if box[b, 1] <= box[a, 3] + pad and box[a, 1] <= box[b, 3] + pad:
+                first.append(min(a, b))
+                second.append(max(a, b))
+    pairs = np.empty((len(first), 2), np.intp)
+    for k in range(len(first)):
+        pairs[k, 0], pairs[k, 1] = first[k], second[k]
+    keep = np.argsort(pairs[:, 0] * (len(box) + 1) + pairs[:, 1], kind="mergesort")
+    return pairs[keep, 0].copy(), pairs[keep, 1].copy()
 
 
 def _box_distance(box: np.ndarray, c: np.ndarray) -> np.ndarray:

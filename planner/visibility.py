@@ -194,7 +194,7 @@ def _hidden(breaks, far, ax, ay, points, ids, dist):
 
 
 @compiled
-def _box_distance(box, ax, ay):
+def box_distance(box, ax, ay):
     """The distance of each box (rows minx, miny, maxx, maxy) from (ax, ay)."""
     dist = np.empty(len(box))
     for c in range(len(box)):
@@ -223,7 +223,7 @@ class Active:
 
     def chunks_by_distance(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Active chunk indices sorted by the distance of their box from ``a``, and those distances."""
-        dist = _box_distance(self.chunk_box, float(a[0]), float(a[1]))
+        dist = box_distance(self.chunk_box, float(a[0]), float(a[1]))
         order = np.argsort(dist)  # numpy's sort: several times numba's on a thousand chunks
         return order, dist[order]
 
