@@ -75,14 +75,12 @@ class ArcPath:
 class _Queue:
     """The candidate tangents leaving one state, in key order, with their cached clearance."""
 
-    __slots__ = ("arrive", "batch", "bounded", "cost", "ends", "keys", "leave", "sense", "state", "status",
-                 "target", "tu", "tv")  # fmt: skip
+    __slots__ = ("batch", "floats", "ints", "keys", "state", "status")
 
     def __init__(self, state: int, ints: np.ndarray, floats: np.ndarray) -> None:
-        """``ints`` and ``floats``: the columns ``_leaving`` returns, viewed here by name."""
-        self.target, self.sense, self.ends, self.status = ints.T
-        self.arrive, self.leave, self.cost, self.keys = floats[:, 0], floats[:, 1], floats[:, 2], floats[:, 3]
-        self.tu, self.tv, self.bounded = floats[:, 4:6], floats[:, 6:8], floats[:, 8]
+        """``ints`` and ``floats``: the columns ``_leaving`` returns (keys and statuses viewed by name)."""
+        self.ints, self.floats = ints, floats
+        self.keys, self.status = floats[:, 3], ints[:, 3]
         self.state = state
         self.batch = FIRST_BATCH
 
@@ -492,27 +490,28 @@ def shortest_arc_path(
             if len(st_node) < BARRIERS_AFTER:
                 return float(queue.keys[k])
             barriers.append(goal_barriers(active, start, goal, radius).bound)
-        if math.isnan(queue.bounded[k]):  # the batch from k (any bounded already get the same again)
-            part = slice(k, min(k + queue.batch, len(queue.keys)))
-            queue.bounded[part] = np.maximum(queue.keys[part], queue.cost[part] + barriers[0](queue.tv[part]))
-        return float(queue.bounded[k])
+        floats = queue.floats
+        if math.isnan(floats[k, 8]):  # the batch from k (any bounded already get the same again)
+            part = floats[k : k + queue.batch]
+            part[:, 8] = np.maximum(part[:, 3], part[:, 2] + barriers[0](part[:, 6:8]))
+        return float(floats[k, 8])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
-            idx = np.arange(k, min(k + queue.batch, len(queue.keys)))
-            idx = idx[queue.status[idx] == UNKNOWN]  # k among them: its status is unknown
+            idx = k + np.flatnonzero(queue.status[k : k + queue.batch] == UNKNOWN)  # k among them
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             node = st_node[state]
 
             def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 chunk_order, chunk_dist = chunks_of(node)
+                floats = queue.floats
                 return _clear(
-                    queue.tu, queue.tv, idx[sel], pos[node, 0], pos[node, 1], radius, tol, live, chunk_order,
-                    chunk_dist, active.chunk_box, active.chunk_start, active.chunk_stop, scene.vertex,
-                    scene.next, scene.vertex_entity,
+                    floats[:, 4:6], floats[:, 6:8], idx[sel], pos[node, 0], pos[node, 1], radius, tol, live,
+                    chunk_order, chunk_dist, active.chunk_box, active.chunk_start, active.chunk_stop,
+                    scene.vertex, scene.next, scene.vertex_entity,
                 )  # fmt: skip
 
-            queue.status[idx] = answer(memo, _key(node, st_sense[state]), queue.ends[idx], test)
+            queue.status[idx] = answer(memo, _key(node, st_sense[state]), queue.ints[idx, 2], test)
         return int(queue.status[k])
 
     def trace(state: int, leave: float, last: tuple[np.ndarray, np.ndarray], total: float) -> ArcPath:
@@ -554,8 +553,8 @@ def shortest_arc_path(
                 if heap and queue.keys[k] > heap[0][0]:
                     heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
                     break
-            x, sx = int(queue.target[k]), int(queue.sense[k])
-            fresh = x == g_id or not dominated(x, sx, float(queue.arrive[k]), float(queue.cost[k]))
+            x, sx = int(queue.ints[k, 0]), int(queue.ints[k, 1])
+            fresh = x == g_id or not dominated(x, sx, float(queue.floats[k, 0]), float(queue.floats[k, 2]))
             if fresh and walk:
                 key = key_of(queue, k)
                 if heap and key > heap[0][0]:
@@ -574,8 +573,9 @@ def shortest_arc_path(
             continue
         if walk and k + 1 < size:
             heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), qid, k + 1))
-        pts = (queue.tu[k], queue.tv[k])
+        arrive, leave, cost = queue.floats[k, :3].tolist()
+        pts = (queue.floats[k, 4:6], queue.floats[k, 6:8])
         if x == g_id:
-            return trace(state, float(queue.leave[k]), pts, float(queue.cost[k]))
-        settle(x, sx, float(queue.arrive[k]), float(queue.cost[k]), state, float(queue.leave[k]), pts)
+            return trace(state, leave, pts, cost)
+        settle(x, sx, arrive, cost, state, leave, pts)
     return None
