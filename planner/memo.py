@@ -120,6 +120,10 @@ class MemoView:
         self._fewer = fewer
         self._more = more
 
+    def knows(self, v: int) -> bool:
+        """Whether any segment from corner ``v`` is kept (if not, ``lookup`` finds every one UNKNOWN)."""
+        return v in self._memo._kept
+
     def lookup(self, v: int, ends: np.ndarray) -> np.ndarray:
         """VISIBLE, BLOCKED or UNKNOWN for the segments from corner ``v`` to corners ``ends`` (vertex
         ids, -1 for the goal)."""
@@ -184,6 +188,10 @@ def answer(memo: MemoView | None, row: int, ends: np.ndarray, test: Test) -> np.
     ``test(selection)``, which returns their statuses and blockers (then kept). Row -1 is never kept."""
     if memo is None or row < 0:
         return test(np.arange(len(ends)))[0]
+    if not memo.knows(row):
+        found, blocker = test(np.arange(len(ends)))
+        memo.store(row, ends, found, blocker)
+        return found
     status = memo.lookup(row, ends)
     todo = np.flatnonzero(status == UNKNOWN)
     if len(todo):
