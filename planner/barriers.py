@@ -52,21 +52,50 @@ def _via(a, ends, p, q, to):
             total = math.hypot(ax - bx, ay - by) + to[j]
             if not total < out[i]:
                 continue
-            ux, uy = bx - ax, by - ay
-            crossed = False
-            for k in range(len(p)):
-                px, py, qx, qy = p[k, 0], p[k, 1], q[k, 0], q[k, 1]
-                o1 = ux * (py - ay) - uy * (px - ax)
-                o2 = ux * (qy - ay) - uy * (qx - ax)
-                vx, vy = qx - px, qy - py
-                o3 = vx * (ay - py) - vy * (ax - px)
-                o4 = vx * (by - py) - vy * (bx - px)
-                if o1 * o2 < 0.0 and o3 * o4 < 0.0:
-                    crossed = True
-                    break
-            if not crossed:
+            if _sees(ax, ay, bx, by, p, q):
                 out[i] = total
     return out
+
+
+@compiled
+def _sees(ax, ay, bx, by, p, q):
+    """Whether the segment a-b properly crosses none of the chords p[k]-q[k]."""
+    ux, uy = bx - ax, by - ay
+    for k in range(len(p)):
+        px, py, qx, qy = p[k, 0], p[k, 1], q[k, 0], q[k, 1]
+        o1 = ux * (py - ay) - uy * (px - ax)
+        o2 = ux * (qy - ay) - uy * (qx - ax)
+        vx, vy = qx - px, qy - py
+        o3 = vx * (ay - py) - vy * (ax - px)
+        o4 = vx * (by - py) - vy * (bx - px)
+        if o1 * o2 < 0.0 and o3 * o4 < 0.0:
+            return False
+    return True
+
+
+@compiled
+def _to_goal(ends, p, q):
+    """The shortest distance from each end to the last one (the goal) in the plane less the chords
+    p[k]-q[k]: min-plus relaxation until nothing changes (a path of k legs is found by round k; the
+    graph is small, at most 4 BARRIERS + 1 nodes), over the pairs that see each other, found once."""
+    count = len(ends)
+    seen = np.empty((count, count), np.bool_)
+    for i in range(count):
+        for j in range(count):
+            seen[i, j] = _sees(ends[i, 0], ends[i, 1], ends[j, 0], ends[j, 1], p, q)
+    dist = np.full(count, np.inf)
+    dist[count - 1] = 0.0
+    for _ in range(count + 1):
+        better = dist.copy()
+        for i in range(count):
+            for j in range(count):
+                total = math.hypot(ends[i, 0] - ends[j, 0], ends[i, 1] - ends[j, 1]) + dist[j]
+                if total < better[i] and seen[i, j]:
+                    better[i] = total
+        if np.array_equal(better, dist):
+            break
+        dist = better
+    return dist
 
 
 def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: float) -> Barriers:
@@ -77,18 +106,7 @@ def goal_barriers(active: Active, start: np.ndarray, goal: np.ndarray, radius: f
     p_start, q_start = _chords(active, start, radius, BARRIERS)
     p, q = np.concatenate([p_goal, p_start]), np.concatenate([q_goal, q_start])
     ends = np.concatenate([p, q, goal[None, :]])
-    # shortest distances to the goal over the ends: min-plus relaxation until nothing changes (a path
-    # of k legs is found by round k; the graph is small, at most 4 BARRIERS + 1 nodes); each round
-    # keeps what it has, each end reaching itself at no length
-    direct = np.full(len(ends), np.inf)
-    direct[-1] = 0.0
-    dist = _via(ends, ends, p, q, direct)
-    for _ in range(len(ends)):
-        better = _via(ends, ends, p, q, dist)
-        if np.array_equal(better, dist):
-            break
-        dist = better
-    return Barriers(p, q, ends, dist)
+    return Barriers(p, q, ends, _to_goal(ends, p, q))
 
 
 def _chords(active: Active, eye: np.ndarray, radius: float, count: int) -> tuple[np.ndarray, np.ndarray]:
