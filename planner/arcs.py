@@ -56,8 +56,7 @@ def normal_angle(theta_in: float, theta_out: float, sense: int, p: float) -> flo
 
 @compiled
 def segment_distance(a, b, p, q):
-    """Distance between segments a[k]-b[k] and p[k]-q[k]: 0 where they cross, else the least distance of
-    an end of one from the other."""
+    """Distance between segments a[k]-b[k] and p[k]-q[k]: 0 where they cross, else ``ends_apart``."""
     out = np.empty(len(a))
     for k in range(len(a)):
         ax, ay, bx, by = a[k, 0], a[k, 1], b[k, 0], b[k, 1]
@@ -67,15 +66,27 @@ def segment_distance(a, b, p, q):
         o2 = ux * (qy - ay) - uy * (qx - ax)
         o3 = vx * (ay - py) - vy * (ax - px)
         o4 = vx * (by - py) - vy * (bx - px)
-        out[k] = 0.0 if o1 * o2 < 0.0 and o3 * o4 < 0.0 else math.inf
-        for end in range(4 if out[k] > 0.0 else 0):
-            x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
-            if end % 2:
-                x, y = (bx, by) if end == 1 else (qx, qy)
-            dd = dx * dx + dy * dy
-            t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
-            out[k] = min(out[k], math.hypot(x - (sx + t * dx), y - (sy + t * dy)))
+        crossing = o1 * o2 < 0.0 and o3 * o4 < 0.0
+        out[k] = 0.0 if crossing else ends_apart(ax, ay, bx, by, px, py, qx, qy, -math.inf)
     return out
+
+
+@compiled
+def ends_apart(ax, ay, bx, by, px, py, qx, qy, limit):
+    """The least distance of an end of segment a-b from segment p-q, or of an end of p-q from a-b (the
+    segments' distance, if they do not cross), or the first of those found below ``limit``."""
+    ux, uy, vx, vy = bx - ax, by - ay, qx - px, qy - py
+    least = math.inf
+    for end in range(4):
+        x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
+        if end % 2:
+            x, y = (bx, by) if end == 1 else (qx, qy)
+        dd = dx * dx + dy * dy
+        t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
+        least = min(least, math.hypot(x - (sx + t * dx), y - (sy + t * dy)))
+        if least < limit:
+            break
+    return least
 
 
 @dataclass(frozen=True, slots=True)

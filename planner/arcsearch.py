@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.arcs import ANGLE_TOL, Seals, corner_frame, normal_angle
+from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angle
 from planner.barriers import goal_barriers
 from planner.jit import compiled
 from planner.memo import MemoView, answer
@@ -321,17 +321,8 @@ def _clear(tu, tv, todo, cx, cy, radius, tol, seals, chunk_order, chunk_dist, ch
                 band_v = limit * math.hypot(vx, vy)
                 if (o3 > band_v and o4 > band_v) or (o3 < -band_v and o4 < -band_v):
                     continue
-                close = o1 * o2 < 0.0 and o3 * o4 < 0.0  # a proper crossing; else the distance
-                for end in range(0 if close else 4):  # of each end from the other segment
-                    x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
-                    if end % 2:
-                        x, y = (bx, by) if end == 1 else (qx, qy)
-                    dd = dx * dx + dy * dy
-                    t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
-                    close = math.hypot(x - (sx + t * dx), y - (sy + t * dy)) < limit
-                    if close:
-                        break
-                if close:
+                crossing = o1 * o2 < 0.0 and o3 * o4 < 0.0
+                if crossing or ends_apart(ax, ay, bx, by, px, py, qx, qy, limit) < limit:
                     status[k] = BLOCKED
                     blocker[k] = vertex_entity[e]
                     break
