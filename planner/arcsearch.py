@@ -489,7 +489,7 @@ def shortest_arc_path(
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
-            idx = k + np.flatnonzero(queue.status[k : k + queue.batch] == UNKNOWN)  # k among them
+            idx = k + (queue.status[k : k + queue.batch] == UNKNOWN).nonzero()[0]  # k among them
             queue.batch = min(2 * queue.batch, MAX_BATCH)
             node = st_node[state]
 

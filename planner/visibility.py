@@ -274,11 +274,10 @@ class Active:
         that are one chunk each (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests,
         for many obstacles at the cost of one look-up per end. Each obstacle's angular extent is narrowed
         by SHADOW_EPS on both sides, so only ends strictly behind it are hidden."""
-        near = chunk_order[:chunks]
-        near = near[self.chunk_whole[near] & (self.chunk_entity[near] != own)]
-        if not len(near):
-            return _NO_SHADOW
-        breaks, nearest = _envelope(self.chunk_x, self.chunk_y, near, float(a[0]), float(a[1]), self.tol)
+        breaks, nearest = _envelope(
+            self.chunk_x, self.chunk_y, chunk_order[:chunks], self.chunk_whole, self.chunk_entity, own,
+            float(a[0]), float(a[1]), self.tol,
+        )  # fmt: skip
         return _NO_SHADOW if len(nearest) == 1 and nearest[0] == np.inf else Envelope(breaks, nearest)
 
     def fan_status(
@@ -375,9 +374,9 @@ def _fan(ax, ay, a_id, ends, end_ids, chunk_order, chunk_dist, box, chunk_start,
 
 
 @compiled
-def _envelope(chunk_x, chunk_y, near, ax, ay, tol):
-    """``Active.envelope``'s breaks and nearest reach over the pieces, for the whole convex obstacles
-    ``near`` (columns of chunk_x / chunk_y) seen from (ax, ay)."""
+def _envelope(chunk_x, chunk_y, near, whole, entity, own, ax, ay, tol):
+    """``Active.envelope``'s breaks and nearest reach over the pieces, for the chunks ``near`` (columns of
+    chunk_x / chunk_y) that are ``whole`` convex obstacles other than entity ``own``, seen from (ax, ay)."""
     count = len(near)
     lo = np.empty(2 * count)
     hi = np.empty(2 * count)
@@ -385,6 +384,8 @@ def _envelope(chunk_x, chunk_y, near, ax, ay, tol):
     m = 0
     for j in range(count):
         c = near[j]
+        if not whole[c] or entity[c] == own:
+            continue
         fx, fy = chunk_x[0, c] - ax, chunk_y[0, c] - ay
         t_lo, t_hi, most, least = 0.0, 0.0, 0.0, np.inf
         for k in range(chunk_x.shape[0]):
