@@ -271,20 +271,26 @@ def edge_pairs(box_pairs, run_start, run_stop, lo, hi, grow):
 
 
 def circumscribe(
-    centre: np.ndarray, r: float, start_angle: float, sweep: float, max_step: float
-) -> np.ndarray:
-    """Vertices of the tangent chain round an arc: tangent lines at evenly spaced normals from
-    ``start_angle`` over ``sweep`` (signed radians) meet at radius r / cos(step / 2).
+    centres: np.ndarray, r: float, start_angles: list[float], sweeps: list[float], max_steps: list[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices of the tangent chains round arcs (centres[i], radius r, normals from start_angles[i] over
+    sweeps[i], signed radians), in order, and the arc each belongs to: tangent lines at evenly spaced
+    normals meet at radius r / cos(step / 2), with steps of at most max_steps[i].
 
-    The chain never cuts inside the arc; no vertex is farther than r / cos(max_step / 2) from the centre.
+    A chain never cuts inside its arc; no vertex is farther than r / cos(max_step / 2) from the centre. An
+    arc of (nearly) no sweep has no vertex.
     """
-    if abs(sweep) <= ANGLE_TOL:
-        return np.zeros((0, 2))
-    k = max(1, math.ceil(abs(sweep) / max_step - 1e-12))
-    step = sweep / k
-    theta = start_angle + (np.arange(k) + 0.5) * step
-    radius = r / math.cos(step / 2.0)
-    return centre + radius * np.column_stack([np.cos(theta), np.sin(theta)])
+    counts = [
+        0 if abs(sweep) <= ANGLE_TOL else max(1, math.ceil(abs(sweep) / most - 1e-12))
+        for sweep, most in zip(sweeps, max_steps, strict=True)
+    ]
+    steps = np.array([sweep / k if k else 0.0 for sweep, k in zip(sweeps, counts, strict=True)])
+    radius = np.array([r / math.cos(step / 2.0) for step in steps.tolist()])
+    owner = np.repeat(np.arange(len(counts)), counts)
+    local = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+    theta = np.asarray(start_angles, dtype=float)[owner] + (local + 0.5) * steps[owner]
+    chains = centres[owner] + radius[owner, None] * np.column_stack([np.cos(theta), np.sin(theta)])
+    return chains.reshape(-1, 2), owner
 
 
 def max_step(r: float, corner_error: float) -> float:

@@ -238,11 +238,9 @@ def waypoints(
 def _chains(path: ArcPath, margin: float, steps: list[float]) -> tuple[np.ndarray, np.ndarray]:
     """The waypoints and, for each, the turn whose chain it belongs to (-1 for the start and goal)."""
     pts = np.asarray(path.points)
-    out, owner = [pts[:1]], [-1]
-    for k, (turn, step) in enumerate(zip(path.turns, steps, strict=True)):
-        chain = circumscribe(np.asarray(turn.centre), margin, turn.start_angle, turn.sweep, step)
-        out.append(chain)
-        owner += [k] * len(chain)
-    out.append(pts[-1:])
-    owner.append(-1)
-    return np.concatenate(out), np.asarray(owner)
+    turns = path.turns
+    centres = np.array([t.centre for t in turns], dtype=float).reshape(-1, 2)
+    chains, owner = circumscribe(
+        centres, margin, [t.start_angle for t in turns], [t.sweep for t in turns], steps
+    )
+    return np.concatenate([pts[:1], chains, pts[-1:]]), np.concatenate([[-1], owner, [-1]])
