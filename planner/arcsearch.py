@@ -35,7 +35,7 @@ from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angl
 from planner.barriers import goal_barriers
 from planner.jit import compiled
 from planner.memo import MemoView, answer
-from planner.visibility import Active, Envelope, in_envelope
+from planner.visibility import Active, envelope_pieces, hidden_ends
 
 FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
@@ -48,7 +48,6 @@ EARLY_SHADOWS = 256  # facing corners above which the shadows come before the ta
 FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
-_NO_CORNERS = np.zeros(0, dtype=np.intp)  # ``_leaving``'s near: the corners the state faces
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,37 +148,57 @@ def _facing(xs, ys, cx, cy, s, mid, half, radius):
 
 
 @compiled
-def _leaving(near, given, corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a,
-             first_g, first_hi, node, s, a, hi, g, radius, tol, gx, gy, arriving_after,
-             early_shadows):  # fmt: skip
+def _leaving(chunk_order, own, casters, chunk_x, chunk_y, chunk_whole, chunk_entity, corner_x, corner_y,
+             theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node, s, a, hi, g,
+             radius, tol, gx, gy, arriving_after, early_shadows, shadows_after):  # fmt: skip
     """The tangents a state (``node``'s arc in sense s, met at progress a at cost g, left no later than
-    hi) queues, in key order: to the corners it faces (``_facing``; every corner from the start) or to
-    ``near`` if given, in either sense, then to the goal (pos[len(phi) + 1]). More than
-    ``arriving_after`` corners have their senses sorted out first (``arriving``); for more than
-    ``early_shadows`` facing corners nothing is computed, and the facing corners are returned for the
-    caller to drop the hidden ones and ask again with the rest as ``near`` (``given`` True).
+    hi) queues, in key order (``_tangents``): to the corners it faces (``_facing``; every corner from the
+    start) and to the goal, less those hidden by the shadows of the convex obstacles among the
+    ``casters`` chunks nearest the state's corner (``chunk_order``; ``own`` is its entity, -1 for the
+    start): for more than ``early_shadows`` facing corners they are dropped before any tangent is
+    computed, else the tangents' targets are, if more than ``shadows_after``.
+    """
+    n = len(phi)
+    cux, cuy = pos[node, 0], pos[node, 1]
+    if node < n:  # a tangent leaves within [a, hi] of the arc: its normal is within half that of the middle
+        mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
+        near = _facing(corner_x, corner_y, cux, cuy, s, mid, (hi - a) / 2.0, radius)
+    else:
+        near = np.arange(n)
+    early = len(near) > early_shadows
+    measure = np.empty(0)  # hidden_ends measures the ends' distances
+    if early:
+        breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity, own,
+                                      cux, cuy, tol)  # fmt: skip
+        near = near[~hidden_ends(breaks, far, cux, cuy, pos, near, measure)]
+    ints, floats = _tangents(near, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g,
+                             first_hi, node, s, a, hi, g, radius, tol, gx, gy, arriving_after)  # fmt: skip
+    if early or len(ints) <= shadows_after:
+        return ints, floats
+    breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity, own,
+                                  cux, cuy, tol)  # fmt: skip
+    keep = np.nonzero(~hidden_ends(breaks, far, cux, cuy, pos, ints[:, 0], measure))[0]
+    return ints[keep], floats[keep]
+
+
+@compiled
+def _tangents(near, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node, s,
+              a, hi, g, radius, tol, gx, gy, arriving_after):  # fmt: skip
+    """The tangents from a state to the corners ``near``, in either sense (more than ``arriving_after``
+    corners have their senses sorted out first, ``arriving``), then to the goal (pos[len(phi) + 1]).
 
     A directed common tangent of the circles (c, r_u) and (c', r_v) (signed radii, +r with the ring)
     has direction u = (l d + w left(d)) / |d|^2, for d = c' - c, w = r_v - r_u and l^2 = |d|^2 - w^2;
     its points are c + r left(u). It is kept if it leaves within [a, hi] (ANGLE_TOL either side, on a
     corner's arc), meets the target's arc within [0, phi] (as much) and no first arrival on the same
     free part of the target's arc reaches its arrival hugging the arc at no more cost (plus ``tol``).
-    Returns (facing corners to sort out, or an empty array), then per tangent, sorted by key (stable),
-    the columns ints (target, sense, memo key: ``arc_key`` of ``nodes``' vertex or -1 for the goal,
-    clearance UNKNOWN) and floats (arrival and leave progress, cost, key = cost + the straight line to
-    (gx, gy), both tangent points, the barrier key NaN).
+    Returns per tangent, sorted by key (stable), the columns ints (target, sense, memo key: ``arc_key``
+    of ``nodes``' vertex or -1 for the goal, clearance UNKNOWN) and floats (arrival and leave progress,
+    cost, key = cost + the straight line to (gx, gy), both tangent points, the barrier key NaN).
     """
     n = len(phi)
     on_arc = node < n
     cux, cuy = pos[node, 0], pos[node, 1]
-    if not given:
-        if on_arc:  # a tangent leaves within [a, hi] of the arc: its normal is within half that of the middle
-            mid = theta_in[node] - (a + hi) / 2.0 if s > 0 else theta_out[node] + (a + hi) / 2.0
-            near = _facing(corner_x, corner_y, cux, cuy, s, mid, (hi - a) / 2.0, radius)
-        else:
-            near = np.arange(n)
-        if len(near) > early_shadows:
-            return near, np.empty((0, 4), np.intp), np.empty((0, 9))
     senses = len(near) > arriving_after
     plus = minus = np.ones(0, np.bool_)
     if senses:
@@ -253,7 +272,7 @@ def _leaving(near, given, corner_x, corner_y, theta_in, theta_out, pos, n_in, n_
         fl[8] = np.nan
         m += 1
     order = np.argsort(keys[:m], kind="mergesort")
-    return near[:0], ints[order], floats[order]
+    return ints[order], floats[order]
 
 
 @compiled
@@ -377,7 +396,6 @@ def shortest_arc_path(
     first_hi = np.full(2 * n + 1, np.nan)
     queues: list[_Queue] = []
     chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    shadows: dict[int, Envelope] = {}  # per node, kept for every state on its arc
     heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
     counter = itertools.count()
     tol = active.tol
@@ -417,29 +435,6 @@ def shortest_arc_path(
             chunks[node] = active.chunks_by_distance(pos[node])
         return chunks[node]
 
-    def seen(node: int, corners: np.ndarray) -> np.ndarray:
-        """Which ``corners`` no convex obstacle near ``node`` hides from it (its envelope is kept)."""
-        if node not in shadows:
-            own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-            shadows[node] = active.envelope(pos[node], own, chunks_of(node)[0], CASTERS)
-        envelope = shadows[node]
-        return ~in_envelope(envelope, pos[node], pos, ids=corners)
-
-    def tangents(state: int) -> tuple[np.ndarray, np.ndarray, bool]:
-        """The tangents leaving a state (``_leaving``'s columns) and whether the shadows were met already:
-        before the tangents for a state facing many corners, where it spares their arithmetic."""
-        node = st_node[state]
-        args = (
-            corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi,
-            node, float(st_sense[state]), st_arrive[state], st_until[state], st_cost[state], radius, tol,
-            goal[0], goal[1], ARRIVING_AFTER, EARLY_SHADOWS,
-        )  # fmt: skip
-        facing, ints, floats = _leaving(_NO_CORNERS, False, *args)
-        if not len(facing):
-            return ints, floats, False
-        _, ints, floats = _leaving(facing[seen(node, facing)], True, *args)
-        return ints, floats, True
-
     def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
         state = len(st_node)
         st_node.append(node)
@@ -460,10 +455,14 @@ def shortest_arc_path(
 
     def expand(state: int) -> None:
         """Queue the tangents leaving a state, in key order."""
-        ints, floats, early = tangents(state)
-        if not early and len(ints) > SHADOWS_AFTER:
-            keep = seen(st_node[state], ints[:, 0])
-            ints, floats = ints[keep], floats[keep]
+        node = st_node[state]
+        own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
+        ints, floats = _leaving(
+            chunks_of(node)[0], own, CASTERS, active.chunk_x, active.chunk_y, active.chunk_whole,
+            active.chunk_entity, corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes,
+            first_a, first_g, first_hi, node, float(st_sense[state]), st_arrive[state], st_until[state],
+            st_cost[state], radius, tol, goal[0], goal[1], ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER,
+        )  # fmt: skip
         if not len(ints):
             return
         queues.append(_Queue(state, ints, floats))

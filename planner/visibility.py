@@ -173,14 +173,14 @@ def in_envelope(
     ``dist`` are their distances from ``a``, measured here when not given."""
     ids = np.arange(len(points)) if ids is None else ids
     measured = _MEASURE if dist is None else dist
-    return _hidden(envelope.breaks, envelope.far, float(a[0]), float(a[1]), points, ids, measured)
+    return hidden_ends(envelope.breaks, envelope.far, float(a[0]), float(a[1]), points, ids, measured)
 
 
-_MEASURE = np.zeros(0)  # ``_hidden``'s dist when the ends' distances are to be measured
+_MEASURE = np.zeros(0)  # ``hidden_ends``'s dist when the ends' distances are to be measured
 
 
 @compiled
-def _hidden(breaks, far, ax, ay, points, ids, dist):
+def hidden_ends(breaks, far, ax, ay, points, ids, dist):
     """``in_envelope`` for the ends points[ids[k]], at distances dist[k] (or, when dist is empty, their
     hypot)."""
     hidden = np.empty(len(ids), dtype=np.bool_)
@@ -274,7 +274,7 @@ class Active:
         that are one chunk each (``own``, the entity ``a`` lies on, left out): what ``shadowed`` tests,
         for many obstacles at the cost of one look-up per end. Each obstacle's angular extent is narrowed
         by SHADOW_EPS on both sides, so only ends strictly behind it are hidden."""
-        breaks, nearest = _envelope(
+        breaks, nearest = envelope_pieces(
             self.chunk_x, self.chunk_y, chunk_order[:chunks], self.chunk_whole, self.chunk_entity, own,
             float(a[0]), float(a[1]), self.tol,
         )  # fmt: skip
@@ -374,7 +374,7 @@ def _fan(ax, ay, a_id, ends, end_ids, chunk_order, chunk_dist, box, chunk_start,
 
 
 @compiled
-def _envelope(chunk_x, chunk_y, near, whole, entity, own, ax, ay, tol):
+def envelope_pieces(chunk_x, chunk_y, near, whole, entity, own, ax, ay, tol):
     """``Active.envelope``'s breaks and nearest reach over the pieces, for the chunks ``near`` (columns of
     chunk_x / chunk_y) that are ``whole`` convex obstacles other than entity ``own``, seen from (ax, ay)."""
     count = len(near)
