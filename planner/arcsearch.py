@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angle
-from planner.barriers import goal_barriers
+from planner.barriers import Barriers, goal_barriers, via
 from planner.jit import compiled
 from planner.memo import MemoView, answer
 from planner.visibility import Active, envelope_pieces, hidden_ends
@@ -348,6 +348,38 @@ def _clear(tu, tv, todo, cx, cy, radius, tol, seals, chunk_order, chunk_dist, ch
     return status, blocker
 
 
+@compiled
+def _clear_batch(ints, floats, k, batch, cx, cy, radius, tol, seals, chunk_order, chunk_dist, chunk_box,
+                 chunk_start, chunk_stop, vertex, nxt, vertex_entity):  # fmt: skip
+    """``_clear`` for the tangents of a queue (``_leaving``'s columns) from row k on, ``batch`` rows, whose
+    clearance is UNKNOWN; their statuses are written into the queue. Returns the rows tested, their
+    statuses and blockers."""
+    stop = min(k + batch, len(ints))
+    idx = np.empty(stop - k, np.intp)
+    m = 0
+    for row in range(k, stop):
+        if ints[row, 3] == UNKNOWN:
+            idx[m] = row
+            m += 1
+    idx = idx[:m]
+    status, blocker = _clear(floats[:, 4:6], floats[:, 6:8], idx, cx, cy, radius, tol, seals, chunk_order,
+                             chunk_dist, chunk_box, chunk_start, chunk_stop, vertex, nxt,
+                             vertex_entity)  # fmt: skip
+    for j in range(m):
+        ints[idx[j], 3] = status[j]
+    return idx, status, blocker
+
+
+@compiled
+def _bounded(floats, k, batch, ends, p, q, to_goal):
+    """The barrier keys (column 8) of a queue's tangents from row k on, ``batch`` rows: the larger of the
+    straight-line key and the cost plus the barriers' bound from the tangent's end (``via``)."""
+    stop = min(k + batch, len(floats))
+    bound = via(floats[k:stop, 6:8], ends, p, q, to_goal)
+    for row in range(k, stop):
+        floats[row, 8] = max(floats[row, 3], floats[row, 2] + bound[row - k])
+
+
 def _next_open(status: np.ndarray, k: int) -> int:
     """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
     rest = np.flatnonzero(status[k:] != BLOCKED)
@@ -378,7 +410,7 @@ def shortest_arc_path(
     theta_out = np.arctan2(n_out[:, 1], n_out[:, 0])
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
-    barriers: list[Callable[[np.ndarray], np.ndarray]] = []  # the bound, once the search is long enough
+    barriers: list[Barriers] = []  # the bound, once the search is long enough
     # states
     st_node: list[int] = []
     st_sense: list[int] = []
@@ -479,29 +511,36 @@ def shortest_arc_path(
         if not barriers:
             if len(st_node) < BARRIERS_AFTER:
                 return float(queue.keys[k])
-            barriers.append(goal_barriers(active, start, goal, radius).bound)
+            barriers.append(goal_barriers(active, start, goal, radius))
         floats = queue.floats
         if math.isnan(floats[k, 8]):  # the batch from k (any bounded already get the same again)
-            part = floats[k : k + queue.batch]
-            part[:, 8] = np.maximum(part[:, 3], part[:, 2] + barriers[0](part[:, 6:8]))
+            bound = barriers[0]
+            _bounded(floats, k, queue.batch, bound.ends, bound.p, bound.q, bound.to_goal)
         return float(floats[k, 8])
 
     def status_of(state: int, queue: _Queue, k: int) -> int:
         if queue.status[k] == UNKNOWN:
-            idx = k + (queue.status[k : k + queue.batch] == UNKNOWN).nonzero()[0]  # k among them
-            queue.batch = min(2 * queue.batch, MAX_BATCH)
             node = st_node[state]
-
-            def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                chunk_order, chunk_dist = chunks_of(node)
+            row = _key(node, st_sense[state])
+            batch = queue.batch
+            queue.batch = min(2 * batch, MAX_BATCH)
+            chunk_order, chunk_dist = chunks_of(node)
+            clearance = (
+                pos[node, 0], pos[node, 1], radius, tol, live, chunk_order, chunk_dist, active.chunk_box,
+                active.chunk_start, active.chunk_stop, scene.vertex, scene.next, scene.vertex_entity,
+            )  # fmt: skip
+            if memo is None or not memo.knows(row):  # nothing kept from here: the batch is tested at once
+                idx, found, blocker = _clear_batch(queue.ints, queue.floats, k, batch, *clearance)
+                if memo is not None:
+                    memo.store(row, queue.ints[idx, 2], found, blocker)
+            else:
+                idx = k + (queue.status[k : k + batch] == UNKNOWN).nonzero()[0]  # k among them
                 floats = queue.floats
-                return _clear(
-                    floats[:, 4:6], floats[:, 6:8], idx[sel], pos[node, 0], pos[node, 1], radius, tol, live,
-                    chunk_order, chunk_dist, active.chunk_box, active.chunk_start, active.chunk_stop,
-                    scene.vertex, scene.next, scene.vertex_entity,
-                )  # fmt: skip
 
-            queue.status[idx] = answer(memo, _key(node, st_sense[state]), queue.ints[idx, 2], test)
+                def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    return _clear(floats[:, 4:6], floats[:, 6:8], idx[sel], *clearance)
+
+                queue.status[idx] = answer(memo, row, queue.ints[idx, 2], test)
         return int(queue.status[k])
 
     def trace(state: int, leave: float, last: tuple[np.ndarray, np.ndarray], total: float) -> ArcPath:

@@ -36,11 +36,11 @@ class Barriers:
 
     def bound(self, x: np.ndarray) -> np.ndarray:
         """For each row of x: a lower bound of the shortest path from there to the goal."""
-        return _via(x, self.ends, self.p, self.q, self.to_goal)
+        return via(x, self.ends, self.p, self.q, self.to_goal)
 
 
 @compiled
-def _via(a, ends, p, q, to):
+def via(a, ends, p, q, to):
     """For each row of a: the least |a[i] - ends[j]| + to[j] over the ends whose segment from a[i]
     properly crosses no chord p[k]-q[k] (inf if none). An end that would not improve on the least so
     far is not tested against the chords."""
