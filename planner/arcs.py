@@ -81,12 +81,18 @@ def ends_apart(ax, ay, bx, by, px, py, qx, qy, limit):
         x, y, sx, sy, dx, dy = (ax, ay, px, py, vx, vy) if end < 2 else (px, py, ax, ay, ux, uy)
         if end % 2:
             x, y = (bx, by) if end == 1 else (qx, qy)
-        dd = dx * dx + dy * dy
-        t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
-        least = min(least, math.hypot(x - (sx + t * dx), y - (sy + t * dy)))
+        least = min(least, _point_segment(x, y, sx, sy, dx, dy))
         if least < limit:
             break
     return least
+
+
+@compiled
+def _point_segment(x, y, sx, sy, dx, dy):
+    """The distance of point (x, y) from the segment from (sx, sy) along (dx, dy)."""
+    dd = dx * dx + dy * dy
+    t = min(max(((x - sx) * dx + (y - sy) * dy) / (dd if dd > 0.0 else 1.0), 0.0), 1.0)
+    return math.hypot(x - (sx + t * dx), y - (sy + t * dy))
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,10 +220,8 @@ def _arc_cuts(cx, cy, theta_in, phi, r, p, q, seals, tol):
         theta = theta_in - (prog[i] + prog[i + 1]) / 2.0
         x, y = cx + r * math.cos(theta), cy + r * math.sin(theta)
         for j in range(count):
-            ux, uy = q[j, 0] - p[j, 0], q[j, 1] - p[j, 1]
-            uu = ux * ux + uy * uy
-            t = min(max(((x - p[j, 0]) * ux + (y - p[j, 1]) * uy) / (uu if uu > 0.0 else 1.0), 0.0), 1.0)
-            blocked[i, j] = math.hypot(x - (p[j, 0] + t * ux), y - (p[j, 1] + t * uy)) < r - tol
+            gap = _point_segment(x, y, p[j, 0], p[j, 1], q[j, 0] - p[j, 0], q[j, 1] - p[j, 1])
+            blocked[i, j] = gap < r - tol
     return prog, blocked, bars[:b], crossed[:b]
 
 
