@@ -19,12 +19,14 @@ shadow envelope of the convex obstacles near the state's corner (``Active.envelo
 corner) rules out before any edge is tested: on a large map, where a state faces thousands of corners,
 before their tangents are computed (which spares most of that arithmetic); on a small one after the
 tangents' own tests, which leave a few.
+
+The whole search runs compiled, as one generator (``_steps``): a state costs a few microseconds of
+bookkeeping, against tens in Python, and it comes back to Python only for what lives there (a corner's
+free arc, its chunks by distance, the memo, the barriers), a few times per settled state.
 """
 
 from __future__ import annotations
 
-import heapq
-import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angle
-from planner.barriers import Barriers, goal_barriers, via
+from planner.barriers import BARRIERS, goal_barriers, via
 from planner.jit import compiled
 from planner.memo import MemoView, answer
 from planner.visibility import Active, envelope_pieces, hidden_ends
@@ -69,19 +71,6 @@ class ArcPath:
     points: tuple[tuple[float, float], ...]
     turns: tuple[Turn, ...]
     length: float
-
-
-class _Queue:
-    """The candidate tangents leaving one state, in key order, with their cached clearance."""
-
-    __slots__ = ("batch", "floats", "ints", "keys", "state", "status")
-
-    def __init__(self, state: int, ints: np.ndarray, floats: np.ndarray) -> None:
-        """``ints`` and ``floats``: the columns ``_leaving`` returns (keys and statuses viewed by name)."""
-        self.ints, self.floats = ints, floats
-        self.keys, self.status = floats[:, 3], ints[:, 3]
-        self.state = state
-        self.batch = FIRST_BATCH
 
 
 def arc_key(vertex: int, sense: int) -> int:
@@ -380,10 +369,333 @@ def _bounded(floats, k, batch, ends, p, q, to_goal):
         floats[row, 8] = max(floats[row, 3], floats[row, 2] + bound[row - k])
 
 
-def _next_open(status: np.ndarray, k: int) -> int:
-    """The first index from k on whose tangent is not known to be blocked (len(status) if none)."""
-    rest = np.flatnonzero(status[k:] != BLOCKED)
-    return k + int(rest[0]) if len(rest) else len(status)
+# what the search asks of its caller (``_steps`` yields it; the request's fields are in ``ask``)
+NODE, MEMO, STORE, BOUND, TURN, ARRIVED, NO_PATH = range(7)
+HEAP_KEY, HEAP_TIE, HEAP_QUEUE, HEAP_INDEX = range(4)
+
+
+@compiled
+def _grown(arr, size):
+    """``arr`` (1-D) if it holds ``size`` items, else a copy twice as long or more."""
+    if size <= len(arr):
+        return arr
+    out = np.empty(max(size, 2 * len(arr)), arr.dtype)
+    out[: len(arr)] = arr
+    return out
+
+
+@compiled
+def _grown_rows(arr, size):
+    """``arr`` (2-D) if it holds ``size`` rows, else a copy with twice as many or more."""
+    if size <= len(arr):
+        return arr
+    out = np.empty((max(size, 2 * len(arr)), arr.shape[1]), arr.dtype)
+    out[: len(arr)] = arr
+    return out
+
+
+@compiled
+def _push(heap, tie, size, key, queue, index):
+    """Push (key, tie, queue, index) on the binary heap ``heap`` (rows, ``size`` in use; ordered by key,
+    then tie, which is unique); returns the heap, grown if need be."""
+    heap = _grown_rows(heap, size + 1)
+    i = size
+    while i > 0:
+        up = (i - 1) // 2
+        if heap[up, 0] < key or (heap[up, 0] == key and heap[up, 1] < tie):
+            break
+        heap[i] = heap[up]
+        i = up
+    heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = key, tie, queue, index
+    return heap
+
+
+@compiled
+def _pop(heap, size):
+    """Remove the least row of the heap (``size`` rows in use) into row ``size - 1``, out of use."""
+    last = heap[size - 1].copy()
+    top = heap[0].copy()
+    size -= 1
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        if child + 1 < size and (
+            heap[child + 1, 0] < heap[child, 0]
+            or (heap[child + 1, 0] == heap[child, 0] and heap[child + 1, 1] < heap[child, 1])
+        ):
+            child += 1
+        if last[0] < heap[child, 0] or (last[0] == heap[child, 0] and last[1] < heap[child, 1]):
+            break
+        heap[i] = heap[child]
+        i = child
+    if size > 0:
+        heap[i] = last
+    heap[size] = top
+
+
+@compiled
+def _dominated(head, link, arr_a, arr_g, arr_hi, slot, a, g, radius, tol):
+    """Whether an earlier arrival in ``slot`` (a corner's arc in one sense; its states linked from
+    head[slot] through ``link``) reaches progress a on the same free part hugging the arc at cost <= g."""
+    j = head[slot]
+    while j >= 0:
+        a1 = arr_a[j]
+        on_part = a1 <= a + ANGLE_TOL and a <= arr_hi[j] + ANGLE_TOL
+        if on_part and arr_g[j] + radius * max(a - a1, 0.0) <= g + tol:
+            return True
+        j = link[j]
+    return False
+
+
+@compiled
+def _until(head, link, arr_a, arr_g, arr_hi, slot, a, g, hi, radius, tol):
+    """The last progress worth leaving a new state from: where an earlier arrival further along the same
+    free part reaches the arc at no more cost, everything it offers from there on it offers already."""
+    last = hi
+    j = head[slot]
+    while j >= 0:
+        a1 = arr_a[j]
+        further = a < a1 and a1 <= hi + ANGLE_TOL and arr_hi[j] == hi
+        if further and arr_g[j] - radius * a1 <= g - radius * a + tol:
+            last = min(last, a1)
+        j = link[j]
+    return last
+
+
+@compiled
+def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, radius, tol, gx, gy,
+           live, chunk_x, chunk_y, chunk_whole, chunk_entity, chunk_box, chunk_start, chunk_stop, vertex, nxt,
+           vertex_entity, settings, ask, reply, box_order, box_dist, m_rows, m_pts, m_status, m_blocker, b_p,
+           b_q, b_ends, b_to):  # fmt: skip
+    """The A* of ``shortest_arc_path`` as a generator: it yields what it needs from its caller, who
+    answers in the shared arrays before asking for the next step.
+
+    NODE: a state on node ask[0] in sense ask[1], met at progress reply[2], is settled: the caller puts
+    its free part (lo, hi) in reply[0:2], whether the memo keeps the row of its arc in ask[3] and, when
+    ask[2], the node's chunks by distance in box_order / box_dist. MEMO: the memo answers (m_status)
+    the m = ask[2] tangents from node ask[0], row ask[1], to the memo keys m_rows, points m_pts.
+    STORE: those the search tested (m_status, m_blocker) are kept. BOUND: the barriers (ask[0] chords)
+    are put in b_p, b_q, b_ends, b_to. TURN: a turn of the path (reply: node, sense, arrival, leave,
+    arrival point, exit point). ARRIVED: the goal, at cost reply[0]; NO_PATH: none.
+
+    ``settings``: CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
+    MAX_BATCH, and whether the memo keeps what this search tests.
+    """
+    n = len(phi)
+    casters, arriving_after, early_shadows, shadows_after = settings[0], settings[1], settings[2], settings[3]
+    barriers_after, first_batch, max_batch, keeping = settings[4], settings[5], settings[6], settings[7]
+    chunks = len(chunk_box)
+    # the first arrival on each corner's arc with the ring, then against it (slots c and c + n); the last
+    # slot stands for the goal, never settled
+    first_a = np.full(2 * n + 1, np.nan)
+    first_g = np.full(2 * n + 1, np.nan)
+    first_hi = np.full(2 * n + 1, np.nan)
+    head = np.full(2 * n, -1, np.intp)  # the states on each slot, linked through st_link
+    node_chunks = np.full(n + 1, -1, np.intp)  # where a node's chunks by distance are kept
+    kept_order = np.empty(0, np.intp)
+    kept_dist = np.empty(0)
+    kept = 0
+    # states: node, sense, parent, link | arrival, cost, leave, free part's end, until, arrival tangent
+    st_i = np.empty((64, 5), np.intp)
+    st_f = np.empty((64, 9))
+    states = 0
+    # queues: state, first row, rows, batch; rows: the columns of _leaving
+    q_i = np.empty((64, 4), np.intp)
+    q_rows_i = np.empty((256, 4), np.intp)
+    q_rows_f = np.empty((256, 9))
+    queues = 0
+    rows = 0
+    heap = np.empty((64, 4))
+    heap_size = 0
+    ties = 0
+    bounded = False
+    chords = 0
+    # the state to settle next: the start
+    x, sx, parent = n, 0, -1
+    arrive = leave = cost = 0.0
+    tu_x, tu_y, tv_x, tv_y = pos[n, 0], pos[n, 1], pos[n, 0], pos[n, 1]
+    while True:
+        # settle (x, sx) and queue its tangents
+        state = states
+        states += 1
+        st_i = _grown_rows(st_i, states)
+        st_f = _grown_rows(st_f, states)
+        # what arrivals are judged by
+        st_link, st_a, st_g, st_hi = st_i[:, 3], st_f[:, 0], st_f[:, 1], st_f[:, 3]
+        row = 2 * nodes[x] + (sx > 0) if x < n else -1
+        ask[0], ask[1], ask[2], ask[3] = x, sx, node_chunks[x] < 0, row
+        reply[0], reply[1], reply[2] = 0.0, np.inf, arrive
+        yield NODE
+        knows = ask[3] > 0
+        hi = reply[1]
+        if node_chunks[x] < 0:
+            node_chunks[x] = kept
+            kept_order = _grown(kept_order, kept + chunks)
+            kept_dist = _grown(kept_dist, kept + chunks)
+            kept_order[kept : kept + chunks] = box_order
+            kept_dist[kept : kept + chunks] = box_dist
+            kept += chunks
+        until = hi
+        link = -1
+        if x < n:
+            slot = x if sx > 0 else x + n
+            until = _until(head, st_link, st_a, st_g, st_hi, slot, arrive, cost, hi, radius, tol)
+            link = head[slot]
+            head[slot] = state
+            if np.isnan(first_a[slot]):
+                first_a[slot], first_g[slot], first_hi[slot] = arrive, cost, hi
+        st_i[state, 0], st_i[state, 1], st_i[state, 2] = x, sx, parent
+        st_i[state, 3], st_i[state, 4] = link, knows
+        fl = st_f[state]
+        fl[0], fl[1], fl[2], fl[3], fl[4] = arrive, cost, leave, hi, until
+        fl[5], fl[6], fl[7], fl[8] = tu_x, tu_y, tv_x, tv_y
+        order = kept_order[node_chunks[x] : node_chunks[x] + chunks]
+        ints, floats = _leaving(order, own[x], casters, chunk_x, chunk_y, chunk_whole, chunk_entity, corner_x,
+                                corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g,
+                                first_hi, x, float(sx), arrive, until, cost, radius, tol, gx, gy,
+                                arriving_after, early_shadows, shadows_after)  # fmt: skip
+        if len(ints):
+            q_i = _grown_rows(q_i, queues + 1)
+            q_rows_i = _grown_rows(q_rows_i, rows + len(ints))
+            q_rows_f = _grown_rows(q_rows_f, rows + len(ints))
+            q_rows_i[rows : rows + len(ints)] = ints
+            q_rows_f[rows : rows + len(ints)] = floats
+            q_i[queues, 0], q_i[queues, 1] = state, rows
+            q_i[queues, 2], q_i[queues, 3] = len(ints), first_batch
+            heap = _push(heap, ties, heap_size, floats[0, 3], queues, 0)
+            heap_size += 1
+            ties += 1
+            queues += 1
+            rows += len(ints)
+        # take tangents in key order until one leads to a new state
+        found = -1
+        qid = 0
+        while heap_size > 0 and found < 0:
+            _pop(heap, heap_size)
+            heap_size -= 1
+            qid, k = int(heap[heap_size, 2]), int(heap[heap_size, 3])
+            top = heap[0, 0] if heap_size > 0 else np.inf
+            state, begin, size = q_i[qid, 0], q_i[qid, 1], q_i[qid, 2]
+            ints = q_rows_i[begin : begin + size]
+            floats = q_rows_f[begin : begin + size]
+            # a queue's walk (index k >= 0) takes its tangents in order of their straight-line keys; a
+            # tangent whose barrier key is larger waits in the heap under that key (index -1 - k)
+            walk = k >= 0
+            k = k if walk else -1 - k
+            while True:
+                if ints[k, 3] == BLOCKED:  # tested already with an earlier batch: never taken
+                    if not walk:
+                        break
+                    while k < size and ints[k, 3] == BLOCKED:
+                        k += 1
+                    if k == size:
+                        break
+                    if floats[k, 3] > top:
+                        heap = _push(heap, ties, heap_size, floats[k, 3], qid, k)
+                        heap_size += 1
+                        ties += 1
+                        break
+                t, st = ints[k, 0], ints[k, 1]
+                slot = t if st > 0 else t + n
+                fresh = t == n + 1 or not _dominated(
+                    head, st_link, st_a, st_g, st_hi, slot, floats[k, 0], floats[k, 2], radius, tol
+                )
+                if fresh and walk:
+                    key = floats[k, 3]
+                    if not bounded and states >= barriers_after:
+                        yield BOUND
+                        bounded = True
+                        chords = ask[0]
+                    if bounded:
+                        # the batch from k (any bounded already get the same again); a short search
+                        # keeps the straight-line keys, as the barriers would cost more than they save
+                        if math.isnan(floats[k, 8]):
+                            _bounded(floats, k, q_i[qid, 3], b_ends[: 2 * chords + 1], b_p[:chords],
+                                     b_q[:chords], b_to[: 2 * chords + 1])  # fmt: skip
+                        key = floats[k, 8]
+                    if key > top:
+                        heap = _push(heap, ties, heap_size, key, qid, -1 - k)
+                        heap_size += 1
+                        ties += 1
+                        fresh = False
+                if fresh and ints[k, 3] == UNKNOWN:
+                    node = st_i[state, 0]
+                    batch = q_i[qid, 3]
+                    q_i[qid, 3] = min(2 * batch, max_batch)
+                    order = kept_order[node_chunks[node] : node_chunks[node] + chunks]
+                    dist = kept_dist[node_chunks[node] : node_chunks[node] + chunks]
+                    row = 2 * nodes[node] + (st_i[state, 1] > 0) if node < n else -1
+                    if st_i[state, 4]:  # the memo keeps this row: it answers what it knows
+                        m = 0
+                        for j in range(k, min(k + batch, size)):
+                            if ints[j, 3] == UNKNOWN:
+                                m_rows[m] = ints[j, 2]
+                                m_pts[m, 0], m_pts[m, 1] = floats[j, 4], floats[j, 5]
+                                m_pts[m, 2], m_pts[m, 3] = floats[j, 6], floats[j, 7]
+                                m_blocker[m] = j
+                                m += 1
+                        idx = m_blocker[:m].copy()
+                        ask[0], ask[1], ask[2] = node, row, m
+                        yield MEMO
+                        for j in range(m):
+                            ints[idx[j], 3] = m_status[j]
+                    else:
+                        idx, status, blocker = _clear_batch(
+                            ints, floats, k, batch, pos[node, 0], pos[node, 1], radius, tol, live, order,
+                            dist, chunk_box, chunk_start, chunk_stop, vertex, nxt, vertex_entity,
+                        )  # fmt: skip
+                        if keeping and row >= 0:
+                            for j in range(len(idx)):
+                                m_rows[j], m_status[j], m_blocker[j] = ints[idx[j], 2], status[j], blocker[j]
+                            ask[0], ask[1], ask[2] = node, row, len(idx)
+                            yield STORE
+                if fresh and ints[k, 3] == CLEAR:
+                    found = k
+                    break
+                k += 1
+                if k == size or not walk:
+                    break
+                if floats[k, 3] > top:
+                    heap = _push(heap, ties, heap_size, floats[k, 3], qid, k)
+                    heap_size += 1
+                    ties += 1
+                    break
+        if found < 0:
+            yield NO_PATH
+            return
+        k = found
+        if walk and k + 1 < size:
+            heap = _push(heap, ties, heap_size, floats[k + 1, 3], qid, k + 1)
+            heap_size += 1
+            ties += 1
+        x, sx, parent = ints[k, 0], ints[k, 1], state
+        arrive, leave, cost = floats[k, 0], floats[k, 1], floats[k, 2]
+        tu_x, tu_y, tv_x, tv_y = floats[k, 4], floats[k, 5], floats[k, 6], floats[k, 7]
+        if x == n + 1:
+            break
+    # the path's turns, from the start on: each corner state with where the path leaves its arc
+    chain = np.empty(states, np.intp)
+    depth = 0
+    s_at = parent
+    while s_at >= 0:
+        chain[depth] = s_at
+        depth += 1
+        s_at = st_i[s_at, 2]
+    out = (leave, tu_x, tu_y)
+    exits = np.empty((depth, 3))
+    for j in range(depth):
+        exits[j, 0], exits[j, 1], exits[j, 2] = out
+        fl = st_f[chain[j]]
+        out = (fl[2], fl[5], fl[6])
+    for j in range(depth - 2, -1, -1):  # the start (last in the chain) has no turn
+        fl = st_f[chain[j]]
+        reply[0], reply[1], reply[2], reply[3] = st_i[chain[j], 0], st_i[chain[j], 1], fl[0], exits[j, 0]
+        reply[4], reply[5], reply[6], reply[7] = fl[7], fl[8], exits[j, 1], exits[j, 2]
+        yield TURN
+    reply[0] = cost
+    yield ARRIVED
 
 
 def shortest_arc_path(
@@ -398,213 +710,94 @@ def shortest_arc_path(
     """The shortest path from start to goal keeping ``radius`` from the active geometry, or None.
 
     ``intervals(vertex_id)`` gives the free parts of a corner's arc in sense +1 progress; ``memo`` keeps
-    the clearance of tangents between arcs across searches (keys from ``arc_key``).
+    the clearance of tangents between arcs across searches (keys from ``arc_key``). The search itself
+    runs compiled (``_steps``); this answers what it asks.
     """
     scene = active.scene
     nodes = active.nodes
     n = len(nodes)
-    s_id, g_id = n, n + 1
     pos = np.concatenate([scene.vertex[nodes], start[None, :], goal[None, :]])
     n_in, n_out, phi = corner_frame(scene.vertex[nodes], scene.prev[nodes], scene.next[nodes])
     theta_in = np.arctan2(n_in[:, 1], n_in[:, 0])
     theta_out = np.arctan2(n_out[:, 1], n_out[:, 0])
-    corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
+    own = np.append(scene.vertex_entity[nodes], [-1, -1])
     live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
-    barriers: list[Barriers] = []  # the bound, once the search is long enough
-    # states
-    st_node: list[int] = []
-    st_sense: list[int] = []
-    st_arrive: list[float] = []
-    st_cost: list[float] = []
-    st_parent: list[int] = []
-    st_leave: list[float] = []  # progress on the parent's arc where the tangent to this state leaves
-    st_points: list[tuple[np.ndarray, np.ndarray]] = []
-    st_until: list[float] = []  # the last progress at which a tangent may leave this state
-    arrivals: dict[tuple[int, int], list[tuple[float, float, float]]] = {}  # (node, sense) -> (a, g, hi)
-    # the first arrival on each corner's arc with the ring, then against it (slots c and c + n); the last
-    # slot stands for the goal, never settled
-    first_a = np.full(2 * n + 1, np.nan)
-    first_g = np.full(2 * n + 1, np.nan)
-    first_hi = np.full(2 * n + 1, np.nan)
-    queues: list[_Queue] = []
-    chunks: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    heap: list[tuple[float, int, int, int]] = []  # (key, tie, queue, index)
-    counter = itertools.count()
     tol = active.tol
-
-    def span(node: int, s: int, a: float) -> tuple[float, float]:
-        """The free part (lo, hi) of the arc, in the state's own progress, holding progress a."""
-        if node >= n:
-            return 0.0, np.inf
-        f = float(phi[node])
-        for lo, hi in intervals(int(nodes[node])).tolist():  # a few parts: plain floats are quicker
-            if s < 0:
-                lo, hi = f - hi, f - lo
-            if lo <= a + ANGLE_TOL and hi >= a - ANGLE_TOL:
-                return lo, hi
-        return a, a
-
-    def dominated(node: int, s: int, a: float, g: float) -> bool:
-        for a1, g1, hi1 in arrivals.get((node, s), ()):
-            if a1 <= a + ANGLE_TOL and a <= hi1 + ANGLE_TOL and g1 + radius * max(a - a1, 0.0) <= g + tol:
-                return True
-        return False
-
-    def until(node: int, s: int, a: float, g: float, hi: float) -> float:
-        """The last progress worth leaving from: where an earlier arrival further along the same free
-        part reaches the arc at no more cost, everything it offers from there on it offers already."""
-        last = hi
-        for a1, g1, hi1 in arrivals.get((node, s), ()):
-            if a < a1 <= hi + ANGLE_TOL and hi1 == hi and g1 - radius * a1 <= g - radius * a + tol:
-                last = min(last, a1)
-        return last
-
-    def _key(node: int, s: int) -> int:
-        return arc_key(int(nodes[node]), s) if node < n else -1
-
-    def chunks_of(node: int) -> tuple[np.ndarray, np.ndarray]:
-        if node not in chunks:
-            chunks[node] = active.chunks_by_distance(pos[node])
-        return chunks[node]
-
-    def settle(node: int, s: int, a: float, g: float, parent: int, leave: float, pts) -> None:
-        state = len(st_node)
-        st_node.append(node)
-        st_sense.append(s)
-        st_arrive.append(a)
-        st_cost.append(g)
-        st_parent.append(parent)
-        st_leave.append(leave)
-        st_points.append(pts)
-        hi = span(node, s, a)[1]
-        st_until.append(until(node, s, a, g, hi) if node < n else hi)
-        if node < n:
-            arrivals.setdefault((node, s), []).append((a, g, hi))
-            slot = node if s > 0 else node + n
-            if np.isnan(first_a[slot]):
-                first_a[slot], first_g[slot], first_hi[slot] = a, g, hi
-        expand(state)
-
-    def expand(state: int) -> None:
-        """Queue the tangents leaving a state, in key order."""
-        node = st_node[state]
-        own = int(scene.vertex_entity[nodes[node]]) if node < n else -1
-        ints, floats = _leaving(
-            chunks_of(node)[0], own, CASTERS, active.chunk_x, active.chunk_y, active.chunk_whole,
-            active.chunk_entity, corner_x, corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes,
-            first_a, first_g, first_hi, node, float(st_sense[state]), st_arrive[state], st_until[state],
-            st_cost[state], radius, tol, goal[0], goal[1], ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER,
-        )  # fmt: skip
-        if not len(ints):
-            return
-        queues.append(_Queue(state, ints, floats))
-        heapq.heappush(heap, (float(floats[0, 3]), next(counter), len(queues) - 1, 0))
-
-    def key_of(queue: _Queue, k: int) -> float:
-        """The key of tangent k with the barriers' bound to the goal, computed for a batch from k on.
-
-        A short search (fewer than BARRIERS_AFTER states) keeps the straight-line keys: the barriers
-        would cost more than they save. Turning them on later keeps the search exact: the states
-        settled so far have their shortest costs, and from then on every tangent is taken in order of
-        its barrier key.
-        """
-        if not barriers:
-            if len(st_node) < BARRIERS_AFTER:
-                return float(queue.keys[k])
-            barriers.append(goal_barriers(active, start, goal, radius))
-        floats = queue.floats
-        if math.isnan(floats[k, 8]):  # the batch from k (any bounded already get the same again)
-            bound = barriers[0]
-            _bounded(floats, k, queue.batch, bound.ends, bound.p, bound.q, bound.to_goal)
-        return float(floats[k, 8])
-
-    def status_of(state: int, queue: _Queue, k: int) -> int:
-        if queue.status[k] == UNKNOWN:
-            node = st_node[state]
-            row = _key(node, st_sense[state])
-            batch = queue.batch
-            queue.batch = min(2 * batch, MAX_BATCH)
-            chunk_order, chunk_dist = chunks_of(node)
-            clearance = (
-                pos[node, 0], pos[node, 1], radius, tol, live, chunk_order, chunk_dist, active.chunk_box,
-                active.chunk_start, active.chunk_stop, scene.vertex, scene.next, scene.vertex_entity,
-            )  # fmt: skip
-            if memo is None or not memo.knows(row):  # nothing kept from here: the batch is tested at once
-                idx, found, blocker = _clear_batch(queue.ints, queue.floats, k, batch, *clearance)
-                if memo is not None:
-                    memo.store(row, queue.ints[idx, 2], found, blocker)
-            else:
-                idx = k + (queue.status[k : k + batch] == UNKNOWN).nonzero()[0]  # k among them
-                floats = queue.floats
-
-                def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                    return _clear(floats[:, 4:6], floats[:, 6:8], idx[sel], *clearance)
-
-                queue.status[idx] = answer(memo, row, queue.ints[idx, 2], test)
-        return int(queue.status[k])
-
-    def trace(state: int, leave: float, last: tuple[np.ndarray, np.ndarray], total: float) -> ArcPath:
-        chain = [state]
-        while st_parent[chain[-1]] >= 0:
-            chain.append(st_parent[chain[-1]])
-        chain = chain[::-1][1:]  # the corner states, start excluded
-        leaves = [st_leave[x] for x in chain[1:]] + [leave] if chain else []
-        exits = [st_points[x][0] for x in chain[1:]] + [last[0]] if chain else []
-        points = [start]
-        turns = []
-        for x, b, out in zip(chain, leaves, exits, strict=True):
-            node, s, a = st_node[x], st_sense[x], st_arrive[x]
-            points += [st_points[x][1], out]
-            angle = normal_angle(float(theta_in[node]), float(theta_out[node]), s, a)
-            sweep = -(b - a) if s > 0 else b - a
+    keeping = memo is not None and memo.keeping
+    settings = np.array([CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
+                         MAX_BATCH, keeping], np.intp)  # fmt: skip
+    chunks = len(active.chunk_box)
+    ask = np.zeros(4, np.intp)
+    reply = np.zeros(8)
+    box_order, box_dist = np.zeros(chunks, np.intp), np.zeros(chunks)
+    m_rows, m_pts = np.zeros(MAX_BATCH, np.intp), np.zeros((MAX_BATCH, 4))
+    m_status, m_blocker = np.zeros(MAX_BATCH, np.int8), np.zeros(MAX_BATCH, np.intp)
+    b_p, b_q = np.zeros((2 * BARRIERS, 2)), np.zeros((2 * BARRIERS, 2))
+    b_ends, b_to = np.zeros((4 * BARRIERS + 1, 2)), np.zeros(4 * BARRIERS + 1)
+    corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
+    steps = _steps(
+        pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, radius, tol, goal[0],
+        goal[1], live, active.chunk_x, active.chunk_y, active.chunk_whole, active.chunk_entity,
+        active.chunk_box, active.chunk_start, active.chunk_stop, scene.vertex, scene.next,
+        scene.vertex_entity, settings, ask, reply, box_order, box_dist, m_rows, m_pts, m_status, m_blocker,
+        b_p, b_q, b_ends, b_to,
+    )  # fmt: skip
+    points = [start]
+    turns = []
+    for what in steps:
+        if what == NODE:
+            node, sense, row = int(ask[0]), int(ask[1]), int(ask[3])
+            if node < n:
+                parts = intervals(int(nodes[node]))
+                reply[0], reply[1] = _span(parts, float(phi[node]), sense, float(reply[2]))
+            if ask[2]:
+                box_order[:], box_dist[:] = active.chunks_by_distance(pos[node])
+            ask[3] = memo is not None and row >= 0 and memo.knows(row)
+        elif what == MEMO:
+            _answer(memo, active, live, pos, radius, ask, m_rows, m_pts, m_status)
+        elif what == STORE:
+            m = int(ask[2])
+            assert memo is not None
+            memo.store(int(ask[1]), m_rows[:m].copy(), m_status[:m], m_blocker[:m].copy())
+        elif what == BOUND:
+            bound = goal_barriers(active, start, goal, radius)
+            chords = len(bound.p)
+            ask[0] = chords
+            b_p[:chords], b_q[:chords] = bound.p, bound.q
+            b_ends[: 2 * chords + 1], b_to[: 2 * chords + 1] = bound.ends, bound.to_goal
+        elif what == TURN:
+            node, sense, a, b = int(reply[0]), int(reply[1]), float(reply[2]), float(reply[3])
+            points += [reply[4:6].copy(), reply[6:8].copy()]
+            angle = normal_angle(float(theta_in[node]), float(theta_out[node]), sense, a)
+            sweep = -(b - a) if sense > 0 else b - a
             turns.append(Turn(tuple(map(float, pos[node])), angle, sweep, int(nodes[node])))
-        points.append(goal)
-        return ArcPath(tuple((float(p[0]), float(p[1])) for p in points), tuple(turns), total)
-
-    settle(s_id, 0, 0.0, 0.0, -1, 0.0, (start, start))
-    while heap:
-        # a queue's walk (index k >= 0) takes its tangents in order of their straight-line keys; a
-        # tangent whose barrier key is larger waits in the heap under that key (index -1 - k)
-        _, _, qid, k = heapq.heappop(heap)
-        queue = queues[qid]
-        state = queue.state
-        size = len(queue.keys)
-        walk = k >= 0
-        k = k if walk else -1 - k
-        found = -1
-        while True:
-            if queue.status[k] == BLOCKED:  # tested already with an earlier batch: never taken
-                if not walk:
-                    break
-                k = _next_open(queue.status, k)
-                if k == size:
-                    break
-                if heap and queue.keys[k] > heap[0][0]:
-                    heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
-                    break
-            x, sx = int(queue.ints[k, 0]), int(queue.ints[k, 1])
-            fresh = x == g_id or not dominated(x, sx, float(queue.floats[k, 0]), float(queue.floats[k, 2]))
-            if fresh and walk:
-                key = key_of(queue, k)
-                if heap and key > heap[0][0]:
-                    heapq.heappush(heap, (key, next(counter), qid, -1 - k))
-                    fresh = False
-            if fresh and status_of(state, queue, k) == CLEAR:
-                found = k
-                break
-            k += 1
-            if k == size or not walk:
-                break
-            if heap and queue.keys[k] > heap[0][0]:
-                heapq.heappush(heap, (float(queue.keys[k]), next(counter), qid, k))
-                break
-        if found < 0:
-            continue
-        if walk and k + 1 < size:
-            heapq.heappush(heap, (float(queue.keys[k + 1]), next(counter), qid, k + 1))
-        arrive, leave, cost = queue.floats[k, :3].tolist()
-        pts = (queue.floats[k, 4:6], queue.floats[k, 6:8])
-        if x == g_id:
-            return trace(state, leave, pts, cost)
-        settle(x, sx, arrive, cost, state, leave, pts)
+        elif what == ARRIVED:
+            points.append(goal)
+            return ArcPath(tuple((float(p[0]), float(p[1])) for p in points), tuple(turns), float(reply[0]))
     return None
+
+
+def _span(parts: np.ndarray, f: float, s: int, a: float) -> tuple[float, float]:
+    """The free part (lo, hi) of a corner's arc (turn f, free ``parts`` in sense +1 progress), in the
+    progress of sense s, that holds progress a."""
+    for lo, hi in parts.tolist():  # a few parts: plain floats are quicker
+        if s < 0:
+            lo, hi = f - hi, f - lo
+        if lo <= a + ANGLE_TOL and hi >= a - ANGLE_TOL:
+            return lo, hi
+    return a, a
+
+
+def _answer(memo, active, live, pos, radius, ask, m_rows, m_pts, m_status) -> None:
+    """The MEMO step of ``_steps``: the memo's answers for the tangents in the mailbox, testing the rest."""
+    node, row, m = int(ask[0]), int(ask[1]), int(ask[2])
+    scene = active.scene
+    chunk_order, chunk_dist = active.chunks_by_distance(pos[node])
+    pts = m_pts[:m].copy()
+
+    def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return _clear(pts[:, 0:2], pts[:, 2:4], sel, pos[node, 0], pos[node, 1], radius, active.tol, live,
+                      chunk_order, chunk_dist, active.chunk_box, active.chunk_start, active.chunk_stop,
+                      scene.vertex, scene.next, scene.vertex_entity)  # fmt: skip
+
+    m_status[:m] = answer(memo, row, m_rows[:m].copy(), test)

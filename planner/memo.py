@@ -120,6 +120,11 @@ class MemoView:
         self._fewer = fewer
         self._more = more
 
+    @property
+    def keeping(self) -> bool:
+        """Whether what this search finds is kept (``store`` does nothing otherwise)."""
+        return self._id >= 0
+
     def knows(self, v: int) -> bool:
         """Whether any segment from corner ``v`` is kept (if not, ``lookup`` finds every one UNKNOWN)."""
         return v in self._memo._kept
