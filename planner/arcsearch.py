@@ -37,7 +37,7 @@ from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angl
 from planner.barriers import BARRIERS, goal_barriers, via
 from planner.jit import compiled
 from planner.memo import MemoView, answer
-from planner.visibility import Active, envelope_pieces, hidden_ends
+from planner.visibility import Active, box_distance, envelope_pieces, hidden_ends
 
 FIRST_BATCH = 32  # a queue's first clearance batch: one call for 32 costs little more than for 8
 MAX_BATCH = 64
@@ -49,6 +49,8 @@ SHADOWS_AFTER = 8
 EARLY_SHADOWS = 256  # facing corners above which the shadows come before the tangents
 FACING_SLACK = 1e-6  # radians a corner may lie beyond the angle its tangents can leave at
 CASTERS = 96  # nearest chunks whose convex obstacles cast the shadow envelope of a state's corner
+# active chunks up to which the search sorts them by distance itself; numpy's sort is faster on more
+SORT_UPTO = 512
 UNKNOWN, CLEAR, BLOCKED = -1, 0, 1
 
 
@@ -465,27 +467,30 @@ def _until(head, link, arr_a, arr_g, arr_hi, slot, a, g, hi, radius, tol):
 
 
 @compiled
-def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, radius, tol, gx, gy,
-           live, chunk_x, chunk_y, chunk_whole, chunk_entity, chunk_box, chunk_start, chunk_stop, vertex, nxt,
-           vertex_entity, settings, ask, reply, box_order, box_dist, m_rows, m_pts, m_status, m_blocker, b_p,
-           b_q, b_ends, b_to):  # fmt: skip
+def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, whole, known, radius,
+           tol, gx, gy, live, chunk_x, chunk_y, chunk_whole, chunk_entity, chunk_box, chunk_start, chunk_stop,
+           vertex, nxt, vertex_entity, settings, ask, reply, box_order, box_dist, m_rows, m_pts, m_status,
+           m_blocker, b_p, b_q, b_ends, b_to):  # fmt: skip
     """The A* of ``shortest_arc_path`` as a generator: it yields what it needs from its caller, who
     answers in the shared arrays before asking for the next step.
 
     NODE: a state on node ask[0] in sense ask[1], met at progress reply[2], is settled: the caller puts
-    its free part (lo, hi) in reply[0:2], whether the memo keeps the row of its arc in ask[3] and, when
-    ask[2], the node's chunks by distance in box_order / box_dist. MEMO: the memo answers (m_status)
+    its free part (lo, hi) in reply[0:2] (unless ``whole``: the node's arc is free whole) and, when
+    ask[2], the node's chunks by distance in box_order / box_dist (the search sorts up to SORT_UPTO
+    chunks itself). ``known``: per slot (node, or node + n against the ring), whether the memo keeps
+    the row of that arc. MEMO: the memo answers (m_status)
     the m = ask[2] tangents from node ask[0], row ask[1], to the memo keys m_rows, points m_pts.
     STORE: those the search tested (m_status, m_blocker) are kept. BOUND: the barriers (ask[0] chords)
     are put in b_p, b_q, b_ends, b_to. TURN: a turn of the path (reply: node, sense, arrival, leave,
     arrival point, exit point). ARRIVED: the goal, at cost reply[0]; NO_PATH: none.
 
     ``settings``: CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
-    MAX_BATCH, and whether the memo keeps what this search tests.
+    MAX_BATCH, SORT_UPTO and whether the memo keeps what this search tests.
     """
     n = len(phi)
     casters, arriving_after, early_shadows, shadows_after = settings[0], settings[1], settings[2], settings[3]
-    barriers_after, first_batch, max_batch, keeping = settings[4], settings[5], settings[6], settings[7]
+    barriers_after, first_batch, max_batch, sort_upto = settings[4], settings[5], settings[6], settings[7]
+    keeping = settings[8]
     chunks = len(chunk_box)
     # the first arrival on each corner's arc with the ring, then against it (slots c and c + n); the last
     # slot stands for the goal, never settled
@@ -524,23 +529,33 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
         st_f = _grown_rows(st_f, states)
         # what arrivals are judged by
         st_link, st_a, st_g, st_hi = st_i[:, 3], st_f[:, 0], st_f[:, 1], st_f[:, 3]
-        row = 2 * nodes[x] + (sx > 0) if x < n else -1
-        ask[0], ask[1], ask[2], ask[3] = x, sx, node_chunks[x] < 0, row
-        reply[0], reply[1], reply[2] = 0.0, np.inf, arrive
-        yield NODE
-        knows = ask[3] > 0
-        hi = reply[1]
+        slot = (x if sx > 0 else x + n) if x < n else -1
+        hi = np.inf
+        if x < n and whole[x]:  # the free part is the whole arc, if it holds the arrival
+            hi = phi[x] if arrive >= -ANGLE_TOL and arrive <= phi[x] + ANGLE_TOL else arrive
+        ask[0], ask[1], ask[2] = x, sx, node_chunks[x] < 0 and chunks > sort_upto
+        if (x < n and not whole[x]) or ask[2]:
+            reply[0], reply[1], reply[2] = 0.0, np.inf, arrive
+            yield NODE
+            if x < n and not whole[x]:
+                hi = reply[1]
         if node_chunks[x] < 0:
             node_chunks[x] = kept
             kept_order = _grown(kept_order, kept + chunks)
             kept_dist = _grown(kept_dist, kept + chunks)
-            kept_order[kept : kept + chunks] = box_order
-            kept_dist[kept : kept + chunks] = box_dist
+            if ask[2]:
+                kept_order[kept : kept + chunks] = box_order
+                kept_dist[kept : kept + chunks] = box_dist
+            else:
+                dist = box_distance(chunk_box, pos[x, 0], pos[x, 1])
+                order = np.argsort(dist, kind="mergesort")
+                kept_order[kept : kept + chunks] = order
+                kept_dist[kept : kept + chunks] = dist[order]
             kept += chunks
+        knows = slot >= 0 and known[slot]
         until = hi
         link = -1
         if x < n:
-            slot = x if sx > 0 else x + n
             until = _until(head, st_link, st_a, st_g, st_hi, slot, arrive, cost, hi, radius, tol)
             link = head[slot]
             head[slot] = state
@@ -706,11 +721,13 @@ def shortest_arc_path(
     goal: np.ndarray,
     intervals: Callable[[int], np.ndarray],
     memo: MemoView | None = None,
+    whole: np.ndarray | None = None,
 ) -> ArcPath | None:
     """The shortest path from start to goal keeping ``radius`` from the active geometry, or None.
 
     ``intervals(vertex_id)`` gives the free parts of a corner's arc in sense +1 progress; ``memo`` keeps
-    the clearance of tangents between arcs across searches (keys from ``arc_key``). The search itself
+    the clearance of tangents between arcs across searches (keys from ``arc_key``); ``whole`` marks the
+    active nodes whose arc is free whole (``intervals`` is not asked about them). The search itself
     runs compiled (``_steps``); this answers what it asks.
     """
     scene = active.scene
@@ -725,7 +742,10 @@ def shortest_arc_path(
     tol = active.tol
     keeping = memo is not None and memo.keeping
     settings = np.array([CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
-                         MAX_BATCH, keeping], np.intp)  # fmt: skip
+                         MAX_BATCH, SORT_UPTO, keeping], np.intp)  # fmt: skip
+    whole = np.zeros(n, np.bool_) if whole is None else whole
+    rows = np.concatenate([2 * nodes + 1, 2 * nodes])  # arc_key of each slot: with the ring, then against
+    known = memo.knows_rows(rows) if memo is not None else np.zeros(2 * n, np.bool_)
     chunks = len(active.chunk_box)
     ask = np.zeros(4, np.intp)
     reply = np.zeros(8)
@@ -736,8 +756,8 @@ def shortest_arc_path(
     b_ends, b_to = np.zeros((4 * BARRIERS + 1, 2)), np.zeros(4 * BARRIERS + 1)
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     steps = _steps(
-        pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, radius, tol, goal[0],
-        goal[1], live, active.chunk_x, active.chunk_y, active.chunk_whole, active.chunk_entity,
+        pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, whole, known, radius, tol,
+        goal[0], goal[1], live, active.chunk_x, active.chunk_y, active.chunk_whole, active.chunk_entity,
         active.chunk_box, active.chunk_start, active.chunk_stop, scene.vertex, scene.next,
         scene.vertex_entity, settings, ask, reply, box_order, box_dist, m_rows, m_pts, m_status, m_blocker,
         b_p, b_q, b_ends, b_to,
@@ -746,13 +766,12 @@ def shortest_arc_path(
     turns = []
     for what in steps:
         if what == NODE:
-            node, sense, row = int(ask[0]), int(ask[1]), int(ask[3])
-            if node < n:
+            node, sense = int(ask[0]), int(ask[1])
+            if node < n and not whole[node]:
                 parts = intervals(int(nodes[node]))
                 reply[0], reply[1] = _span(parts, float(phi[node]), sense, float(reply[2]))
             if ask[2]:
                 box_order[:], box_dist[:] = active.chunks_by_distance(pos[node])
-            ask[3] = memo is not None and row >= 0 and memo.knows(row)
         elif what == MEMO:
             _answer(memo, active, live, pos, radius, ask, m_rows, m_pts, m_status)
         elif what == STORE:

@@ -69,6 +69,10 @@ class ArcMap:
 
         return free
 
+    def whole(self, vertices: np.ndarray) -> np.ndarray:
+        """For each scene vertex: True when its corner's arc is free whole, whatever the search keeps."""
+        return self._alone[vertices]
+
     def parts(self, vertex: int) -> ArcParts:
         """The arc at scene vertex ``vertex`` cut by its nearby edges and seals, cached for the map's life."""
         cached = self._parts.get(vertex)

@@ -129,6 +129,13 @@ class MemoView:
         """Whether any segment from corner ``v`` is kept (if not, ``lookup`` finds every one UNKNOWN)."""
         return v in self._memo._kept
 
+    def knows_rows(self, rows: np.ndarray) -> np.ndarray:
+        """``knows`` for each of ``rows``."""
+        kept = self._memo._kept
+        if not kept:
+            return np.zeros(len(rows), dtype=bool)
+        return np.isin(rows, np.fromiter(kept, dtype=np.intp, count=len(kept)))
+
     def lookup(self, v: int, ends: np.ndarray) -> np.ndarray:
         """VISIBLE, BLOCKED or UNKNOWN for the segments from corner ``v`` to corners ``ends`` (vertex
         ids, -1 for the goal)."""

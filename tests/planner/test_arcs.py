@@ -290,6 +290,30 @@ def test_sorting_targets_by_sense_before_the_tangents_changes_no_plan(seed, monk
     assert plans[0] == plans[1]
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_the_search_sorts_chunks_and_takes_whole_arcs_as_intervals_would(seed, monkeypatch):
+    """The search sorts a corner's chunks itself on small maps (numpy does beyond SORT_UPTO) and takes
+    a lone corner's arc as free whole without asking ``intervals``: either way, the same plan."""
+    rng = np.random.default_rng(60 + seed)
+    polys = list(random_field(rng, 30, size=200.0))
+    start, goal, margin = (-10.0, -10.0), (210.0, 210.0), float(rng.uniform(1.0, 6.0))
+    arcs = ArcMap(np.asarray(polys, dtype=object), None, margin, 1e-9)
+    nodes = arcs.scene.nodes
+    free = arcs.intervals(np.ones(len(arcs.scene.entities) + 1, dtype=bool))
+    _, _, phi = corner_frame(arcs.scene.vertex, arcs.scene.prev, arcs.scene.next)
+    whole = arcs.whole(nodes)
+    assert whole.any() and not whole.all()
+    for v in nodes[whole]:
+        assert free(int(v)).tolist() == [[0.0, phi[v]]]
+    plans = []
+    for upto, asked in ((10**9, False), (0, True)):
+        monkeypatch.setattr(planner.arcsearch, "SORT_UPTO", upto)
+        if asked:
+            monkeypatch.setattr(ArcMap, "whole", lambda self, vertices: np.zeros(len(vertices), dtype=bool))
+        plans.append(planner.plan(start, goal, polys, margin=margin, corner_error=ERROR, method="vg"))
+    assert plans[0] == plans[1]
+
+
 def tangents(
     cu: np.ndarray, ru: float, cv: np.ndarray, rv: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import planner
+import planner.arcsearch
 import planner.esovg
 import planner.memo
 from tests.planner.scenes import random_field
@@ -36,6 +37,18 @@ def test_a_prepared_map_answers_as_fresh_maps_do(rounds, clearance, monkeypatch)
         assert space.plan(start, goal) == fresh
         assert space.plan(start, goal, method="vg").length == pytest.approx(fresh.length, rel=1e-9)
     assert space._memo._rows  # it did keep something
+
+
+def test_knows_rows_is_knows_for_each_row():
+    polys = list(random_field(np.random.default_rng(3), 20, size=200.0))
+    space = planner.ConfigurationSpace(polys, margin=2.0, corner_error=0.05)
+    rows = planner.arcsearch.arc_keys(space._scene.nodes)
+    mask = np.ones(len(space._scene.entities) + 1, dtype=bool)
+    assert not space._memo.view(mask).knows_rows(rows).any()
+    space.plan((-5.0, -5.0), (205.0, 205.0))
+    view = space._memo.view(mask)
+    known = view.knows_rows(rows)
+    assert known.tolist() == [view.knows(int(r)) for r in rows] and known.any() and not known.all()
 
 
 def test_the_memo_pickles_empty():
