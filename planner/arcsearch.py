@@ -722,21 +722,25 @@ def shortest_arc_path(
     intervals: Callable[[int], np.ndarray],
     memo: MemoView | None = None,
     whole: np.ndarray | None = None,
+    frames: tuple[np.ndarray, ...] | None = None,
 ) -> ArcPath | None:
     """The shortest path from start to goal keeping ``radius`` from the active geometry, or None.
 
     ``intervals(vertex_id)`` gives the free parts of a corner's arc in sense +1 progress; ``memo`` keeps
     the clearance of tangents between arcs across searches (keys from ``arc_key``); ``whole`` marks the
-    active nodes whose arc is free whole (``intervals`` is not asked about them). The search itself
+    active nodes whose arc is free whole (``intervals`` is not asked about them); ``frames``, their
+    corner frames (n_in, n_out, phi, theta_in, theta_out), if the caller keeps them. The search itself
     runs compiled (``_steps``); this answers what it asks.
     """
     scene = active.scene
     nodes = active.nodes
     n = len(nodes)
     pos = np.concatenate([scene.vertex[nodes], start[None, :], goal[None, :]])
-    n_in, n_out, phi = corner_frame(scene.vertex[nodes], scene.prev[nodes], scene.next[nodes])
-    theta_in = np.arctan2(n_in[:, 1], n_in[:, 0])
-    theta_out = np.arctan2(n_out[:, 1], n_out[:, 0])
+    if frames is None:
+        n_in, n_out, phi = corner_frame(scene.vertex[nodes], scene.prev[nodes], scene.next[nodes])
+        theta_in, theta_out = np.arctan2(n_in[:, 1], n_in[:, 0]), np.arctan2(n_out[:, 1], n_out[:, 0])
+    else:
+        n_in, n_out, phi, theta_in, theta_out = frames
     own = np.append(scene.vertex_entity[nodes], [-1, -1])
     live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
     tol = active.tol

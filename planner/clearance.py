@@ -51,7 +51,8 @@ class ArcMap:
         )
         self.seal_tree = shapely.STRtree(self.seal_lines)
         self._parts: dict[int, ArcParts] = {}
-        self._theta_in, self._phi = self._frames()
+        self._frame = self._frames()
+        self._theta_in, self._phi = self._frame[3], self._frame[2]
         self._alone = self._alone_corners(near)
 
     def intervals(self, entity_mask: np.ndarray) -> Callable[[int], np.ndarray]:
@@ -105,11 +106,16 @@ class ArcMap:
         self._parts[vertex] = parts
         return parts
 
-    def _frames(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per scene vertex, the direction of its incoming edge's normal and its turn phi."""
+    def _frames(self) -> tuple[np.ndarray, ...]:
+        """Per scene vertex: the normals of its edges in and out (towards free space), its turn phi and
+        the directions of the two normals (``corner_frame``)."""
         scene = self.scene
-        n_in, _, phi = corner_frame(scene.vertex, scene.prev, scene.next)
-        return np.arctan2(n_in[:, 1], n_in[:, 0]), phi
+        n_in, n_out, phi = corner_frame(scene.vertex, scene.prev, scene.next)
+        return n_in, n_out, phi, np.arctan2(n_in[:, 1], n_in[:, 0]), np.arctan2(n_out[:, 1], n_out[:, 0])
+
+    def frames(self, vertices: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``_frames`` of the scene vertices ``vertices``: n_in, n_out, phi, theta_in, theta_out."""
+        return tuple(part[vertices] for part in self._frame)
 
     def _alone_corners(self, near: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
         """Per scene vertex, True for a corner of a convex obstacle with no other obstacle's edge within

@@ -225,6 +225,7 @@ class ConfigurationSpace:
                 return shortest_arc_path(
                     active, arcs.seals, self._margin, s, g, arcs.intervals(active.entity_mask),
                     memo=self._memo.view(active.entity_mask), whole=arcs.whole(active.nodes),
+                    frames=arcs.frames(active.nodes),
                 )  # fmt: skip
             return shortest_path(active, s, g, memo=self._memo.view(active.entity_mask))
 
