@@ -14,7 +14,7 @@ T = TypeVar("T")
 
 LIMIT_S = 120.0
 EXTRA_ROUNDS = 4
-SHORT_TOTAL_S = 0.2
+SHORT_TOTAL_S = 0.5  # a group of calls of tens of ms (N = 200 with a margin) still gets a dozen rounds
 
 
 def timed(fn: Callable[[], T]) -> tuple[float, T]:
