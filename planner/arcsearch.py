@@ -141,13 +141,17 @@ def _facing(xs, ys, cx, cy, s, mid, half, radius):
 @compiled
 def _leaving(chunk_order, own, casters, chunk_x, chunk_y, chunk_whole, chunk_entity, corner_x, corner_y,
              theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, node, s, a, hi, g,
-             radius, tol, gx, gy, arriving_after, early_shadows, shadows_after):  # fmt: skip
+             radius, tol, gx, gy, arriving_after, early_shadows, shadows_after, breaks, far,
+             known):  # fmt: skip
     """The tangents a state (``node``'s arc in sense s, met at progress a at cost g, left no later than
     hi) queues, in key order (``_tangents``): to the corners it faces (``_facing``; every corner from the
     start) and to the goal, less those hidden by the shadows of the convex obstacles among the
     ``casters`` chunks nearest the state's corner (``chunk_order``; ``own`` is its entity, -1 for the
     start): for more than ``early_shadows`` facing corners they are dropped before any tangent is
     computed, else the tangents' targets are, if more than ``shadows_after``.
+
+    The shadow envelope of the corner is ``breaks``, ``far`` if ``known``, else built when needed.
+    Returns the tangents' columns, the envelope and whether it was built here.
     """
     n = len(phi)
     cux, cuy = pos[node, 0], pos[node, 1]
@@ -158,18 +162,23 @@ def _leaving(chunk_order, own, casters, chunk_x, chunk_y, chunk_whole, chunk_ent
         near = np.arange(n)
     early = len(near) > early_shadows
     measure = np.empty(0)  # hidden_ends measures the ends' distances
+    built = False
     if early:
-        breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity, own,
-                                      cux, cuy, tol)  # fmt: skip
+        if not known:
+            breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity,
+                                          own, cux, cuy, tol)  # fmt: skip
+            built = True
         near = near[~hidden_ends(breaks, far, cux, cuy, pos, near, measure)]
     ints, floats = _tangents(near, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g,
                              first_hi, node, s, a, hi, g, radius, tol, gx, gy, arriving_after)  # fmt: skip
     if early or len(ints) <= shadows_after:
-        return ints, floats
-    breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity, own,
-                                  cux, cuy, tol)  # fmt: skip
+        return ints, floats, breaks, far, built
+    if not known:
+        breaks, far = envelope_pieces(chunk_x, chunk_y, chunk_order[:casters], chunk_whole, chunk_entity, own,
+                                      cux, cuy, tol)  # fmt: skip
+        built = True
     keep = np.nonzero(~hidden_ends(breaks, far, cux, cuy, pos, ints[:, 0], measure))[0]
-    return ints[keep], floats[keep]
+    return ints[keep], floats[keep], breaks, far, built
 
 
 @compiled
@@ -502,6 +511,12 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
     kept_order = np.empty(0, np.intp)
     kept_dist = np.empty(0)
     kept = 0
+    env_at = np.full(n + 1, -1, np.intp)  # where a node's shadow envelope is kept, and its pieces
+    far_at = np.full(n + 1, -1, np.intp)
+    env_size = np.zeros(n + 1, np.intp)
+    env_breaks = np.empty(0)
+    env_far = np.empty(0)
+    env_used = far_used = 0
     # states: node, sense, parent, link | arrival, cost, leave, free part's end, until, arrival tangent
     st_i = np.empty((64, 5), np.intp)
     st_f = np.empty((64, 9))
@@ -567,10 +582,23 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
         fl[0], fl[1], fl[2], fl[3], fl[4] = arrive, cost, leave, hi, until
         fl[5], fl[6], fl[7], fl[8] = tu_x, tu_y, tv_x, tv_y
         order = kept_order[node_chunks[x] : node_chunks[x] + chunks]
-        ints, floats = _leaving(order, own[x], casters, chunk_x, chunk_y, chunk_whole, chunk_entity, corner_x,
-                                corner_y, theta_in, theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g,
-                                first_hi, x, float(sx), arrive, until, cost, radius, tol, gx, gy,
-                                arriving_after, early_shadows, shadows_after)  # fmt: skip
+        known_env = env_at[x] >= 0  # the envelope of this node's corner, once built
+        breaks = env_breaks[env_at[x] : env_at[x] + env_size[x] + 1] if known_env else env_breaks[:0]
+        far = env_far[far_at[x] : far_at[x] + env_size[x]] if known_env else env_far[:0]
+        ints, floats, breaks, far, built = _leaving(
+            order, own[x], casters, chunk_x, chunk_y, chunk_whole, chunk_entity, corner_x, corner_y, theta_in,
+            theta_out, pos, n_in, n_out, phi, nodes, first_a, first_g, first_hi, x, float(sx), arrive, until,
+            cost, radius, tol, gx, gy, arriving_after, early_shadows, shadows_after, breaks, far, known_env,
+        )  # fmt: skip
+        if built:  # a node's later states take it from here (its breaks, then its pieces' reach)
+            env_at[x], env_size[x] = env_used, len(far)
+            env_breaks = _grown(env_breaks, env_used + len(breaks))
+            env_breaks[env_used : env_used + len(breaks)] = breaks
+            env_used += len(breaks)
+            far_at[x] = far_used
+            env_far = _grown(env_far, far_used + len(far))
+            env_far[far_used : far_used + len(far)] = far
+            far_used += len(far)
         if len(ints):
             q_i = _grown_rows(q_i, queues + 1)
             q_rows_i = _grown_rows(q_rows_i, rows + len(ints))
