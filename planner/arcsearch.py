@@ -33,8 +33,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.arcs import ANGLE_TOL, Seals, corner_frame, ends_apart, normal_angle
-from planner.barriers import BARRIERS, goal_barriers, via
+from planner import barriers
+from planner.arcs import ANGLE_TOL, Seals, ends_apart, normal_angle
+from planner.barriers import goal_barriers, via
 from planner.jit import compiled
 from planner.memo import MemoView, answer
 from planner.visibility import Active, box_distance, envelope_pieces, hidden_ends
@@ -749,33 +750,29 @@ def shortest_arc_path(
     goal: np.ndarray,
     intervals: Callable[[int], np.ndarray],
     memo: MemoView | None = None,
-    whole: np.ndarray | None = None,
-    frames: tuple[np.ndarray, ...] | None = None,
+    *,
+    whole: np.ndarray,
+    frames: tuple[np.ndarray, ...],
 ) -> ArcPath | None:
     """The shortest path from start to goal keeping ``radius`` from the active geometry, or None.
 
     ``intervals(vertex_id)`` gives the free parts of a corner's arc in sense +1 progress; ``memo`` keeps
     the clearance of tangents between arcs across searches (keys from ``arc_key``); ``whole`` marks the
     active nodes whose arc is free whole (``intervals`` is not asked about them); ``frames``, their
-    corner frames (n_in, n_out, phi, theta_in, theta_out), if the caller keeps them. The search itself
+    corner frames (n_in, n_out, phi, theta_in, theta_out: ``ArcMap.frames``). The search itself
     runs compiled (``_steps``); this answers what it asks.
     """
     scene = active.scene
     nodes = active.nodes
     n = len(nodes)
     pos = np.concatenate([scene.vertex[nodes], start[None, :], goal[None, :]])
-    if frames is None:
-        n_in, n_out, phi = corner_frame(scene.vertex[nodes], scene.prev[nodes], scene.next[nodes])
-        theta_in, theta_out = np.arctan2(n_in[:, 1], n_in[:, 0]), np.arctan2(n_out[:, 1], n_out[:, 0])
-    else:
-        n_in, n_out, phi, theta_in, theta_out = frames
+    n_in, n_out, phi, theta_in, theta_out = frames
     own = np.append(scene.vertex_entity[nodes], [-1, -1])
     live = seals.segments[active.entity_mask[seals.entities].all(axis=1)]  # the seals among these entities
     tol = active.tol
     keeping = memo is not None and memo.keeping
     settings = np.array([CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
                          MAX_BATCH, SORT_UPTO, keeping], np.intp)  # fmt: skip
-    whole = np.zeros(n, np.bool_) if whole is None else whole
     rows = np.concatenate([2 * nodes + 1, 2 * nodes])  # arc_key of each slot: with the ring, then against
     known = memo.knows_rows(rows) if memo is not None else np.zeros(2 * n, np.bool_)
     chunks = len(active.chunk_box)
@@ -784,8 +781,9 @@ def shortest_arc_path(
     box_order, box_dist = np.zeros(chunks, np.intp), np.zeros(chunks)
     m_rows, m_pts = np.zeros(MAX_BATCH, np.intp), np.zeros((MAX_BATCH, 4))
     m_status, m_blocker = np.zeros(MAX_BATCH, np.int8), np.zeros(MAX_BATCH, np.intp)
-    b_p, b_q = np.zeros((2 * BARRIERS, 2)), np.zeros((2 * BARRIERS, 2))
-    b_ends, b_to = np.zeros((4 * BARRIERS + 1, 2)), np.zeros(4 * BARRIERS + 1)
+    most = 2 * barriers.BARRIERS  # goal_barriers takes as many chords seen from the goal as from the start
+    b_p, b_q = np.zeros((most, 2)), np.zeros((most, 2))
+    b_ends, b_to = np.zeros((2 * most + 1, 2)), np.zeros(2 * most + 1)
     corner_x, corner_y = pos[:n, 0].copy(), pos[:n, 1].copy()
     steps = _steps(
         pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes, own, whole, known, radius, tol,
