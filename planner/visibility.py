@@ -180,15 +180,39 @@ _MEASURE = np.zeros(0)  # ``hidden_ends``'s dist when the ends' distances are to
 
 
 @compiled
+def pseudo_angle(dx, dy):
+    """A number in [-2, 2] that grows with the direction of (dx, dy) as atan2 does over [-pi, pi], with
+    no trigonometry: dy / (|dx| + |dy|), folded for dx < 0."""
+    size = abs(dx) + abs(dy)
+    if size == 0.0:
+        return 0.0
+    p = dy / size
+    if dx >= 0.0:
+        return p
+    return 2.0 - p if dy >= 0.0 else -2.0 - p
+
+
+@compiled
 def hidden_ends(breaks, far, ax, ay, points, ids, dist):
     """``in_envelope`` for the ends points[ids[k]], at distances dist[k] (or, when dist is empty, their
-    hypot)."""
+    hypot).
+
+    An end's piece is found by its ``pseudo_angle`` among the breaks' own, which spares an atan2 per
+    end; the two orders can differ only within rounding of a break, well inside the SHADOW_EPS that
+    every shadow keeps clear of its edges.
+    """
     hidden = np.empty(len(ids), dtype=np.bool_)
     last = len(far) - 1
     measure = len(dist) == 0
+    marks = np.empty(len(breaks))
+    for j in range(len(breaks)):  # ascending, as the breaks are (rounding may not undo that)
+        marks[j] = pseudo_angle(math.cos(breaks[j]), math.sin(breaks[j]))
+        if j > 0:
+            marks[j] = max(marks[j], marks[j - 1])
+    marks[0], marks[-1] = -2.0, 2.0  # the breaks at -pi and pi
     for k in range(len(ids)):
         dx, dy = points[ids[k], 0] - ax, points[ids[k], 1] - ay
-        piece = min(np.searchsorted(breaks, math.atan2(dy, dx), side="right") - 1, last)
+        piece = min(np.searchsorted(marks, pseudo_angle(dx, dy), side="right") - 1, last)
         hidden[k] = (math.hypot(dx, dy) if measure else dist[k]) > far[piece]
     return hidden
 
