@@ -7,7 +7,7 @@ import pytest
 import shapely
 
 import planner
-from planner.visibility import SHADOW_CHUNKS, activate, in_envelope
+from planner.visibility import SHADOW_CHUNKS, activate, in_envelope, pseudo_angle
 from tests.planner.scenes import random_field
 
 
@@ -51,3 +51,15 @@ def test_an_envelope_without_obstacles_hides_nothing():
     envelope = active.envelope(a, int(scene.vertex_entity[active.nodes[0]]), order, 96)
     ends = np.array([[50.0, 50.0], [-50.0, 3.0]])
     assert not in_envelope(envelope, a, ends, np.hypot(*(ends - a).T)).any()
+
+
+def test_the_pseudo_angle_orders_directions_as_atan2_does():
+    rng = np.random.default_rng(7)
+    v = np.concatenate(
+        [rng.normal(size=(5000, 2)), [[1, 0], [0, 1], [-1, 0], [0, -1], [-1, 1e-12], [-1, -1e-12]]]
+    )
+    pseudo = np.array([pseudo_angle(float(x), float(y)) for x, y in v])
+    angle = np.arctan2(v[:, 1], v[:, 0])
+    assert np.all((pseudo >= -2.0) & (pseudo <= 2.0))
+    order = np.argsort(angle)
+    assert np.all(np.diff(pseudo[order]) >= 0.0)
