@@ -411,13 +411,20 @@ def envelope_pieces(chunk_x, chunk_y, near, whole, entity, own, ax, ay, tol):
         if not whole[c] or entity[c] == own:
             continue
         fx, fy = chunk_x[0, c] - ax, chunk_y[0, c] - ay
-        t_lo, t_hi, most, least = 0.0, 0.0, 0.0, np.inf
+        # the corners seen furthest clockwise and anticlockwise: a convex obstacle not holding (ax, ay)
+        # spans less than half a turn, so a cross product orders any two of its corners
+        lo_x, lo_y, hi_x, hi_y = fx, fy, fx, fy
+        most, least = 0.0, np.inf
         for k in range(chunk_x.shape[0]):
             rx, ry = chunk_x[k, c] - ax, chunk_y[k, c] - ay
-            turn = math.atan2(fx * ry - fy * rx, fx * rx + fy * ry)
-            t_lo, t_hi = min(t_lo, turn), max(t_hi, turn)
+            if lo_x * ry - lo_y * rx < 0.0:
+                lo_x, lo_y = rx, ry
+            if hi_x * ry - hi_y * rx > 0.0:
+                hi_x, hi_y = rx, ry
             reach = rx * rx + ry * ry
             most, least = max(most, reach), min(least, reach)
+        t_lo = min(math.atan2(fx * lo_y - fy * lo_x, fx * lo_x + fy * lo_y), 0.0)
+        t_hi = max(math.atan2(fx * hi_y - fy * hi_x, fx * hi_x + fy * hi_y), 0.0)
         base = math.atan2(fy, fx)
         low, high = base + t_lo + SHADOW_EPS, base + t_hi - SHADOW_EPS
         # an obstacle that a itself touches casts no shadow (its extent is not a proper cone)
