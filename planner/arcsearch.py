@@ -383,7 +383,6 @@ def _bounded(floats, k, batch, ends, p, q, to_goal):
 
 # what the search asks of its caller (``_steps`` yields it; the request's fields are in ``ask``)
 NODE, MEMO, STORE, BOUND, TURN, ARRIVED, NO_PATH = range(7)
-HEAP_KEY, HEAP_TIE, HEAP_QUEUE, HEAP_INDEX = range(4)
 
 
 @compiled
@@ -488,11 +487,11 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
     its free part (lo, hi) in reply[0:2] (unless ``whole``: the node's arc is free whole) and, when
     ask[2], the node's chunks by distance in box_order / box_dist (the search sorts up to SORT_UPTO
     chunks itself). ``known``: per slot (node, or node + n against the ring), whether the memo keeps
-    the row of that arc. MEMO: the memo answers (m_status)
-    the m = ask[2] tangents from node ask[0], row ask[1], to the memo keys m_rows, points m_pts.
-    STORE: those the search tested (m_status, m_blocker) are kept. BOUND: the barriers (ask[0] chords)
-    are put in b_p, b_q, b_ends, b_to. TURN: a turn of the path (reply: node, sense, arrival, leave,
-    arrival point, exit point). ARRIVED: the goal, at cost reply[0]; NO_PATH: none.
+    the row of that arc. MEMO: the memo answers (m_status) for the m = ask[2] tangents from node
+    ask[0], row ask[1], to the memo keys m_rows, points m_pts. STORE: those the search tested
+    (m_status, m_blocker) are kept. BOUND: the barriers (ask[0] chords) are put in b_p, b_q, b_ends,
+    b_to. TURN: a turn of the path (reply: node, sense, arrival, leave, arrival point, exit point).
+    ARRIVED: the goal, at cost reply[0]; NO_PATH: none.
 
     ``settings``: CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
     MAX_BATCH, SORT_UPTO and whether the memo keeps what this search tests.
