@@ -408,7 +408,7 @@ def _grown_rows(arr, size):
 @compiled
 def _push(heap, tie, size, key, queue, index):
     """Push (key, tie, queue, index) on the binary heap ``heap`` (rows, ``size`` in use; ordered by key,
-    then tie, which is unique); returns the heap, grown if need be."""
+    then tie, which is unique); returns the heap (grown if need be), its size and the next tie."""
     heap = _grown_rows(heap, size + 1)
     i = size
     while i > 0:
@@ -418,7 +418,7 @@ def _push(heap, tie, size, key, queue, index):
         heap[i] = heap[up]
         i = up
     heap[i, 0], heap[i, 1], heap[i, 2], heap[i, 3] = key, tie, queue, index
-    return heap
+    return heap, size + 1, tie + 1
 
 
 @compiled
@@ -607,9 +607,7 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
             q_rows_f[rows : rows + len(ints)] = floats
             q_i[queues, 0], q_i[queues, 1] = state, rows
             q_i[queues, 2], q_i[queues, 3] = len(ints), first_batch
-            heap = _push(heap, ties, heap_size, floats[0, 3], queues, 0)
-            heap_size += 1
-            ties += 1
+            heap, heap_size, ties = _push(heap, ties, heap_size, floats[0, 3], queues, 0)
             queues += 1
             rows += len(ints)
         # take tangents in key order until one leads to a new state
@@ -636,9 +634,7 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
                     if k == size:
                         break
                     if floats[k, 3] > top:
-                        heap = _push(heap, ties, heap_size, floats[k, 3], qid, k)
-                        heap_size += 1
-                        ties += 1
+                        heap, heap_size, ties = _push(heap, ties, heap_size, floats[k, 3], qid, k)
                         break
                 t, st = ints[k, 0], ints[k, 1]
                 slot = t if st > 0 else t + n
@@ -659,9 +655,7 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
                                      b_q[:chords], b_to[: 2 * chords + 1])  # fmt: skip
                         key = floats[k, 8]
                     if key > top:
-                        heap = _push(heap, ties, heap_size, key, qid, -1 - k)
-                        heap_size += 1
-                        ties += 1
+                        heap, heap_size, ties = _push(heap, ties, heap_size, key, qid, -1 - k)
                         fresh = False
                 if fresh and ints[k, 3] == UNKNOWN:
                     node = st_i[state, 0]
@@ -701,18 +695,14 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
                 if k == size or not walk:
                     break
                 if floats[k, 3] > top:
-                    heap = _push(heap, ties, heap_size, floats[k, 3], qid, k)
-                    heap_size += 1
-                    ties += 1
+                    heap, heap_size, ties = _push(heap, ties, heap_size, floats[k, 3], qid, k)
                     break
         if found < 0:
             yield NO_PATH
             return
         k = found
         if walk and k + 1 < size:
-            heap = _push(heap, ties, heap_size, floats[k + 1, 3], qid, k + 1)
-            heap_size += 1
-            ties += 1
+            heap, heap_size, ties = _push(heap, ties, heap_size, floats[k + 1, 3], qid, k + 1)
         x, sx, parent = ints[k, 0], ints[k, 1], state
         arrive, leave, cost = floats[k, 0], floats[k, 1], floats[k, 2]
         tu_x, tu_y, tv_x, tv_y = floats[k, 4], floats[k, 5], floats[k, 6], floats[k, 7]
