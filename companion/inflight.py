@@ -1,9 +1,12 @@
 """Replacing the mission of a vehicle that is flying it: upload with the continuing item flagged current,
-then set that item explicitly (MISSION_SET_CURRENT), confirmed by MISSION_CURRENT.
+then, unless MISSION_CURRENT shows the vehicle took the flag, set that item explicitly (MISSION_SET_CURRENT),
+confirmed by MISSION_CURRENT.
 
-PX4 makes the flagged item current as it accepts the upload, so it never falls back to seq 0; ArduPilot
-ignores the flag and keeps its index (and flies the command it had loaded until that is restarted), so the
-explicit set right after the upload is what moves it. Which item continues is `companion.resume`'s call.
+PX4 makes the flagged item current as it accepts the upload, so it never falls back to seq 0, and is not
+sent a set: by the time one arrives it may have reached that item and gone on, and the set would send it
+back. ArduPilot ignores the flag and keeps its index (and flies the command it had loaded until that is
+restarted), so the explicit set right after the upload is what moves it. Which item continues is
+`companion.resume`'s call.
 """
 
 from __future__ import annotations
@@ -17,6 +20,10 @@ from companion.resume import continuing_seq, flying_seq, with_current
 from companion.session import VehicleSession
 from companion.vehicle_state import VehicleState
 from missions.records import MissionItemRecord, MissionType
+
+FLAG_WAIT_S = 2.0
+"""How long a replacement waits for PX4's MISSION_CURRENT (about 1 Hz) to show it took the upload's
+current flag before it sets the item itself."""
 
 RESEND_S = 0.5
 """MISSION_SET_CURRENT is re-sent this often until MISSION_CURRENT confirms it (the spec's message has no
@@ -48,11 +55,33 @@ async def set_current(vehicle: VehicleSession, seq: int, *, timeout_s: float) ->
 
 
 async def replace_in_flight(vehicle: VehicleSession, items: Sequence[MissionItemRecord], seq: int) -> None:
-    """Upload `items` (verified) with item `seq` flagged current, then set it current explicitly."""
+    """Upload `items` (verified) with item `seq` flagged current, then set it current explicitly unless
+    the vehicle reports it took the flag (PX4): a set sent after the vehicle reached `seq` would send it
+    back to an item it has flown."""
     vehicle.log(f"the vehicle is flying its mission: uploading with item {seq} current, then setting it")
     await upload_within_capacity(vehicle, MissionType.MISSION, list(with_current(items, seq)))
+    if vehicle.autopilot == "px4" and await _took_the_flag(vehicle, seq, len(items)):
+        vehicle.log(f"item {seq} is current (the upload's flag, confirmed by MISSION_CURRENT)")
+        return
     await set_current(vehicle, seq, timeout_s=vehicle.options.timeout_s)
     vehicle.log(f"item {seq} is current (MISSION_CURRENT)")
+
+
+async def _took_the_flag(vehicle: VehicleSession, seq: int, total: int) -> bool:
+    """Whether a MISSION_CURRENT heard after the (verified) upload names item `seq` of the new mission or
+    a later one, within FLAG_WAIT_S: the vehicle made the flagged item current, and may have flown on."""
+    link = vehicle.link
+    after_s = time.monotonic()
+
+    def took(state: VehicleState) -> bool:
+        heard = state.mission_current_s is not None and state.mission_current_s >= after_s
+        return heard and state.mission_total == total and (state.mission_seq or 0) >= seq
+
+    try:
+        await link.wait_until(took, FLAG_WAIT_S, "")
+    except ConnectionTimeout:
+        return False
+    return True
 
 
 async def upload_repair(

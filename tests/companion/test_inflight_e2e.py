@@ -125,7 +125,10 @@ def test_a_zone_dropped_on_the_active_leg_is_flown_around_to_every_remaining_tar
     assert min(reached_seqs) >= target  # nothing flown before the change is flown again
     reached = [(new[seq].x, new[seq].y) for seq in reached_seqs]
     assert [p for p in reached if p in remaining] == remaining, log  # every target left, in order
-    assert sim.counters.get("rx_MISSION_SET_CURRENT", 0) >= 1
+    # ArduPilot keeps its index across the upload, so the companion sets the item; PX4 takes the upload's
+    # flag, and a set sent after it had flown on would send it back to an item it had reached
+    sets = sim.counters.get("rx_MISSION_SET_CURRENT", 0)
+    assert sets >= 1 if autopilot == "ardupilot" else sets == 0, sets
     assert sim.breaches.count == 0, sim.breaches
     zone_fence = local_fence(with_zone(square), FRAME, source="test")
     assert track_breaches(sim.track, zone_fence, FRAME) == 0
@@ -159,7 +162,8 @@ def test_route_in_flight_goes_on_at_its_first_leg_not_at_the_old_index(start_veh
     else:
         assert after[:2] == [min(target, len(sim.mission) - 1), first + 1], after  # kept index, then set
     assert next(seq for _t, v, seq in sim.reached if v > version) == first + 1
-    assert sim.counters.get("rx_MISSION_SET_CURRENT", 0) >= 1
+    sets = sim.counters.get("rx_MISSION_SET_CURRENT", 0)  # PX4 took the flag: no set to race its flight
+    assert sets >= 1 if autopilot == "ardupilot" else sets == 0, sets
     assert sim.breaches.count == 0
 
 
