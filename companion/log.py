@@ -32,6 +32,15 @@ def event(name: str, message: str, *, level: str = "info", **fields: Any) -> Non
     LOGGER.log(LEVELS[level], message, extra={"event": name, "fields": fields})
 
 
+def notice(name: str, message: str) -> None:
+    """`event` when the service log is being written (`configured`), else `message` as a plain line on
+    stderr, as a command's progress lines are: for code that serves both."""
+    if any(isinstance(handler, _ConsoleHandler) for handler in LOGGER.handlers):
+        event(name, message)
+    else:
+        console.err(message)
+
+
 def progress(line: str) -> None:
     """A progress line of the session or an upload (the commands' `log` callable) as an event."""
     event("progress", line)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,6 +17,7 @@ import missions
 import planner
 from companion.checks import check_path, leg_violation
 from companion.errors import CompanionError, InputError, InternalError, NoPath, UsageError
+from companion.log import notice
 from companion.reach import check_fence_reach, check_reach, latlon_text
 from companion.shaping import shape_route
 from companion.vehicle_profile import VehicleProfile
@@ -102,11 +104,34 @@ def local_fence(
         raise InputError(source, f"unusable fence: {exc}") from exc
 
 
+LOAD_NOTICE_S = 2.0
+"""A load of the planner's kernels that takes longer is compiling them, and says so."""
+
+
 @functools.cache
 def load_planner() -> None:
     """Load the planner's compiled kernels, once per process (numba and its disk cache: about half a
-    second), before the first map is built, so `plan_ms` times the plan and not the loading."""
-    planner.warm_up()
+    second), before the first map is built, so `plan_ms` times the plan and not the loading.
+
+    The first run after an install or an upgrade compiles them instead (about a minute on two cores,
+    cached on disk afterwards); past LOAD_NOTICE_S that is said in one line, not left as a silent wait.
+    """
+    failed: list[BaseException] = []
+
+    def load() -> None:
+        try:
+            planner.warm_up()
+        except BaseException as exc:  # re-raised in the caller's thread
+            failed.append(exc)
+
+    worker = threading.Thread(target=load, name="planner-load", daemon=True)
+    worker.start()
+    worker.join(LOAD_NOTICE_S)
+    if worker.is_alive():
+        notice("planner", "compiling the planner (once after an install or upgrade: about a minute)")
+        worker.join()
+    if failed:
+        raise failed[0]
 
 
 def configuration_space(fence_m: object, margin_m: float, *, source: str) -> planner.ConfigurationSpace:

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import json
+import time
+
 import pytest
 
 import missions
 import planner
 from companion import planning
 from companion.errors import UsageError
+from companion.log import configured
 from companion.planning import configuration_space, local_fence, plan_route
 from missions.records import Command
 from tests.companion.scenes import CONCAVE, FRAME, GOAL_M, HOME, to_global
@@ -48,3 +52,50 @@ def test_the_planner_loads_its_compiled_kernels_once_before_the_first_map(monkey
     finally:
         planning.load_planner.cache_clear()
     assert calls == [1]
+
+
+@pytest.fixture
+def fresh_load(monkeypatch):
+    """`load_planner` as in a new process, with a warm-up that takes `delay` seconds (or raises)."""
+    behaviour = {"delay": 0.0, "error": None}
+
+    def warm_up() -> None:
+        time.sleep(behaviour["delay"])
+        if behaviour["error"] is not None:
+            raise behaviour["error"]
+
+    monkeypatch.setattr(planner, "warm_up", warm_up)
+    monkeypatch.setattr(planning, "LOAD_NOTICE_S", 0.05)
+    planning.load_planner.cache_clear()
+    yield behaviour
+    planning.load_planner.cache_clear()
+
+
+def test_a_slow_planner_load_says_it_is_compiling(fresh_load, capsys):
+    fresh_load["delay"] = 0.3
+    planning.load_planner()
+    assert (
+        capsys.readouterr().err
+        == "compiling the planner (once after an install or upgrade: about a minute)\n"
+    )
+    planning.load_planner()  # once per process
+    assert capsys.readouterr().err == ""
+
+
+def test_a_quick_planner_load_says_nothing(fresh_load, capsys):
+    planning.load_planner()
+    assert capsys.readouterr().err == ""
+
+
+def test_the_service_log_takes_the_compiling_line(fresh_load, capsys):
+    fresh_load["delay"] = 0.3
+    with configured("json"):
+        planning.load_planner()
+    line = json.loads(capsys.readouterr().err)
+    assert line["event"] == "planner" and line["message"].startswith("compiling the planner")
+
+
+def test_a_planner_load_that_fails_raises_in_the_caller(fresh_load):
+    fresh_load["error"] = RuntimeError("no cache")
+    with pytest.raises(RuntimeError, match="no cache"):
+        planning.load_planner()
