@@ -153,13 +153,14 @@ def _convex(turn: np.ndarray, ring: np.ndarray, vertex_entity: np.ndarray, count
 @dataclass(frozen=True, slots=True)
 class Envelope:
     """The shadows of nearby convex obstacles seen from one node, merged over the angle: between
-    consecutive ``breaks`` (radians, -pi first, pi last) an end farther than ``far`` is hidden."""
+    consecutive ``breaks`` (as ``pseudo_angle``: -2 for -pi first, 2 for pi last) an end farther than
+    ``far`` is hidden."""
 
     breaks: np.ndarray  # (P + 1,) sorted
     far: np.ndarray  # (P,) inf where no shadow falls
 
 
-_NO_SHADOW = Envelope(np.array([-np.pi, np.pi]), np.array([np.inf]))
+_NO_SHADOW = Envelope(np.array([-2.0, 2.0]), np.array([np.inf]))
 
 
 def in_envelope(
@@ -197,22 +198,15 @@ def hidden_ends(breaks, far, ax, ay, points, ids, dist):
     """``in_envelope`` for the ends points[ids[k]], at distances dist[k] (or, when dist is empty, their
     hypot).
 
-    An end's piece is found by its ``pseudo_angle`` among the breaks' own, which spares an atan2 per
-    end; the two orders can differ only within rounding of a break, well inside the SHADOW_EPS that
-    every shadow keeps clear of its edges.
+    An end's piece is found by its ``pseudo_angle`` among the breaks (``envelope_pieces`` gives them
+    so), which spares an atan2 per end.
     """
     hidden = np.empty(len(ids), dtype=np.bool_)
     last = len(far) - 1
     measure = len(dist) == 0
-    marks = np.empty(len(breaks))
-    for j in range(len(breaks)):  # ascending, as the breaks are (rounding may not undo that)
-        marks[j] = pseudo_angle(math.cos(breaks[j]), math.sin(breaks[j]))
-        if j > 0:
-            marks[j] = max(marks[j], marks[j - 1])
-    marks[0], marks[-1] = -2.0, 2.0  # the breaks at -pi and pi
     for k in range(len(ids)):
         dx, dy = points[ids[k], 0] - ax, points[ids[k], 1] - ay
-        piece = min(np.searchsorted(marks, pseudo_angle(dx, dy), side="right") - 1, last)
+        piece = min(np.searchsorted(breaks, pseudo_angle(dx, dy), side="right") - 1, last)
         hidden[k] = (math.hypot(dx, dy) if measure else dist[k]) > far[piece]
     return hidden
 
@@ -451,7 +445,15 @@ def envelope_pieces(chunk_x, chunk_y, near, whole, entity, own, ax, ay, tol):
     for j in range(m):
         for piece in range(first[j], last[j]):
             nearest[piece] = min(nearest[piece], far[j])
-    return breaks, nearest
+    # the breaks as pseudo-angles, for ``hidden_ends``: the two orders can differ only within rounding of
+    # a break, well inside the SHADOW_EPS that every shadow keeps clear of its edges
+    marks = np.empty(len(breaks))
+    for j in range(len(breaks)):  # ascending, as the breaks are (rounding may not undo that)
+        marks[j] = pseudo_angle(math.cos(breaks[j]), math.sin(breaks[j]))
+        if j > 0:
+            marks[j] = max(marks[j], marks[j - 1])
+    marks[0], marks[-1] = -2.0, 2.0  # the breaks at -pi and pi
+    return marks, nearest
 
 
 def activate(scene: Scene, entity_mask: np.ndarray, tol: float) -> Active:
