@@ -387,20 +387,11 @@ NODE, MEMO, STORE, BOUND, TURN, ARRIVED, NO_PATH = range(7)
 
 @compiled
 def _grown(arr, size):
-    """``arr`` (1-D) if it holds ``size`` items, else a copy twice as long or more."""
+    """``arr`` if it holds ``size`` rows (items, for 1-D), else a copy with twice as many or more."""
     if size <= len(arr):
         return arr
-    out = np.empty(max(size, 2 * len(arr)), arr.dtype)
-    out[: len(arr)] = arr
-    return out
-
-
-@compiled
-def _grown_rows(arr, size):
-    """``arr`` (2-D) if it holds ``size`` rows, else a copy with twice as many or more."""
-    if size <= len(arr):
-        return arr
-    out = np.empty((max(size, 2 * len(arr)), arr.shape[1]), arr.dtype)
+    # numba takes a tuple concatenation, not a starred tuple
+    out = np.empty((max(size, 2 * len(arr)),) + arr.shape[1:], arr.dtype)  # noqa: RUF005
     out[: len(arr)] = arr
     return out
 
@@ -409,7 +400,7 @@ def _grown_rows(arr, size):
 def _push(heap, tie, size, key, queue, index):
     """Push (key, tie, queue, index) on the binary heap ``heap`` (rows, ``size`` in use; ordered by key,
     then tie, which is unique); returns the heap (grown if need be), its size and the next tie."""
-    heap = _grown_rows(heap, size + 1)
+    heap = _grown(heap, size + 1)
     i = size
     while i > 0:
         up = (i - 1) // 2
@@ -488,7 +479,8 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
     ask[2], the node's chunks by distance in box_order / box_dist (the search sorts up to SORT_UPTO
     chunks itself). ``known``: per slot (node, or node + n against the ring), whether the memo keeps
     the row of that arc. MEMO: the memo answers (m_status) for the m = ask[2] tangents from node
-    ask[0], row ask[1], to the memo keys m_rows, points m_pts. STORE: those the search tested
+    ask[0] (its chunks by distance in box_order / box_dist), row ask[1], to the memo keys m_rows, points
+    m_pts. STORE: those the search tested
     (m_status, m_blocker) are kept. BOUND: the barriers (ask[0] chords) are put in b_p, b_q, b_ends,
     b_to. TURN: a turn of the path (reply: node, sense, arrival, leave, arrival point, exit point).
     ARRIVED: the goal, at cost reply[0]; NO_PATH: none.
@@ -540,8 +532,8 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
         # settle (x, sx) and queue its tangents
         state = states
         states += 1
-        st_i = _grown_rows(st_i, states)
-        st_f = _grown_rows(st_f, states)
+        st_i = _grown(st_i, states)
+        st_f = _grown(st_f, states)
         # what arrivals are judged by
         st_link, st_a, st_g, st_hi = st_i[:, 3], st_f[:, 0], st_f[:, 1], st_f[:, 3]
         slot = (x if sx > 0 else x + n) if x < n else -1
@@ -600,9 +592,9 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
             env_far[far_used : far_used + len(far)] = far
             far_used += len(far)
         if len(ints):
-            q_i = _grown_rows(q_i, queues + 1)
-            q_rows_i = _grown_rows(q_rows_i, rows + len(ints))
-            q_rows_f = _grown_rows(q_rows_f, rows + len(ints))
+            q_i = _grown(q_i, queues + 1)
+            q_rows_i = _grown(q_rows_i, rows + len(ints))
+            q_rows_f = _grown(q_rows_f, rows + len(ints))
             q_rows_i[rows : rows + len(ints)] = ints
             q_rows_f[rows : rows + len(ints)] = floats
             q_i[queues, 0], q_i[queues, 1] = state, rows
@@ -674,6 +666,7 @@ def _steps(pos, corner_x, corner_y, n_in, n_out, theta_in, theta_out, phi, nodes
                                 m_blocker[m] = j
                                 m += 1
                         idx = m_blocker[:m].copy()
+                        box_order[:], box_dist[:] = order, dist
                         ask[0], ask[1], ask[2] = node, row, m
                         yield MEMO
                         for j in range(m):
@@ -762,7 +755,7 @@ def shortest_arc_path(
     keeping = memo is not None and memo.keeping
     settings = np.array([CASTERS, ARRIVING_AFTER, EARLY_SHADOWS, SHADOWS_AFTER, BARRIERS_AFTER, FIRST_BATCH,
                          MAX_BATCH, SORT_UPTO, keeping], np.intp)  # fmt: skip
-    rows = np.concatenate([2 * nodes + 1, 2 * nodes])  # arc_key of each slot: with the ring, then against
+    rows = np.concatenate([arc_key(nodes, 1), arc_key(nodes, -1)])  # each slot's: with the ring, then against
     known = memo.knows_rows(rows) if memo is not None else np.zeros(2 * n, np.bool_)
     chunks = len(active.chunk_box)
     ask = np.zeros(4, np.intp)
@@ -792,7 +785,7 @@ def shortest_arc_path(
             if ask[2]:
                 box_order[:], box_dist[:] = active.chunks_by_distance(pos[node])
         elif what == MEMO:
-            _answer(memo, active, live, pos, radius, ask, m_rows, m_pts, m_status)
+            _answer(memo, active, live, pos, radius, ask, (box_order, box_dist), m_rows, m_pts, m_status)
         elif what == STORE:
             m = int(ask[2])
             assert memo is not None
@@ -826,11 +819,12 @@ def _span(parts: np.ndarray, f: float, s: int, a: float) -> tuple[float, float]:
     return a, a
 
 
-def _answer(memo, active, live, pos, radius, ask, m_rows, m_pts, m_status) -> None:
-    """The MEMO step of ``_steps``: the memo's answers for the tangents in the mailbox, testing the rest."""
+def _answer(memo, active, live, pos, radius, ask, chunks, m_rows, m_pts, m_status) -> None:
+    """The MEMO step of ``_steps``: the memo's answers for the tangents in the mailbox, testing the rest
+    (``chunks``: the corner's chunks by distance, as the search keeps them)."""
     node, row, m = int(ask[0]), int(ask[1]), int(ask[2])
     scene = active.scene
-    chunk_order, chunk_dist = active.chunks_by_distance(pos[node])
+    chunk_order, chunk_dist = chunks
     pts = m_pts[:m].copy()
 
     def test(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
