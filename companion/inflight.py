@@ -38,8 +38,7 @@ async def set_current(vehicle: VehicleSession, seq: int, *, timeout_s: float) ->
     deadline = sent_s + timeout_s
 
     def confirmed(state: VehicleState) -> bool:
-        heard = state.mission_current_s is not None and state.mission_current_s >= sent_s
-        return (heard and state.mission_seq == seq) or state.reached_seq == seq
+        return _current_since(state, sent_s) == seq or state.reached_seq == seq
 
     while True:
         state = link.state
@@ -58,7 +57,7 @@ async def replace_in_flight(vehicle: VehicleSession, items: Sequence[MissionItem
     """Upload `items` (verified) with item `seq` flagged current, then set it current explicitly unless
     the vehicle reports it took the flag (PX4): a set sent after the vehicle reached `seq` would send it
     back to an item it has flown."""
-    vehicle.log(f"the vehicle is flying its mission: uploading with item {seq} current, then setting it")
+    vehicle.log(f"the vehicle is flying its mission: uploading with item {seq} current")
     await upload_within_capacity(vehicle, MissionType.MISSION, list(with_current(items, seq)))
     if vehicle.autopilot == "px4" and await _took_the_flag(vehicle, seq, len(items)):
         vehicle.log(f"item {seq} is current (the upload's flag, confirmed by MISSION_CURRENT)")
@@ -74,14 +73,20 @@ async def _took_the_flag(vehicle: VehicleSession, seq: int, total: int) -> bool:
     after_s = time.monotonic()
 
     def took(state: VehicleState) -> bool:
-        heard = state.mission_current_s is not None and state.mission_current_s >= after_s
-        return heard and state.mission_total == total and (state.mission_seq or 0) >= seq
+        current = _current_since(state, after_s)
+        return current is not None and current >= seq and state.mission_total == total
 
     try:
         await link.wait_until(took, FLAG_WAIT_S, "")
     except ConnectionTimeout:
         return False
     return True
+
+
+def _current_since(state: VehicleState, since_s: float) -> int | None:
+    """The current item of the last MISSION_CURRENT, if it was heard at `since_s` or later."""
+    heard = state.mission_current_s is not None and state.mission_current_s >= since_s
+    return state.mission_seq if heard else None
 
 
 async def upload_repair(
